@@ -1,0 +1,1 @@
+"""The companion-computer side of the MAVP stack: model, estimation, planning, control loop."""

@@ -1,0 +1,1 @@
+"""A SITL-style simulated MAVP vehicle: physics, people, emulated mocap and an ArduCopter-like MAVLink face."""
