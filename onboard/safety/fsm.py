@@ -1,0 +1,243 @@
+"""The onboard flight state machine with its failsafes, as pure logic (no I/O, no clock of its own).
+
+States follow the thesis' Figure 12-3 (idle -> armed -> take-off -> hover -> NMPC -> land) and add what a
+lab needs: HOLD (level, zero climb, e.g. on stale mocap), PILOT (the autopilot left GUIDED: a pilot's mode
+change on the RC wins, and the stack stops commanding at once), and LANDED.
+
+Each control cycle the loop calls :meth:`FlightStateMachine.update` with what it knows (:class:`Inputs`)
+and gets a :class:`Decision`: which setpoint to send (none, level-hold, or the planner's) and which
+autopilot request to make (arm, take off, land). Failsafes, with defaults from :class:`FailsafeConfig`:
+
+| trigger | default | action |
+| --- | --- | --- |
+| mocap stale | > 0.2 s | HOLD: level attitude, zero climb, until fresh again |
+| mocap stale | > 1.0 s | LAND |
+| planner failing k times in a row | k = 5 | HOLD; still failing after 2 s -> LAND |
+| ground link lost | > 1.0 s | finish the current goal, then hover (``on_link_loss: hover``) or land (``land``) |
+| outside geofence | (workspace + margin) | LAND |
+| autopilot leaves GUIDED/GUIDED_NOGPS | immediately | PILOT: stop the setpoint stream |
+| battery low | (reported by autopilot) | LAND |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Literal
+
+from pydantic import Field
+
+from mavp.schema import StrictModel
+
+
+class FlightState(StrEnum):
+    IDLE = "idle"
+    ARMING = "arming"
+    TAKEOFF = "takeoff"
+    HOVER = "hover"
+    NMPC = "nmpc"
+    HOLD = "hold"
+    LAND = "land"
+    LANDED = "landed"
+    PILOT = "pilot"
+
+
+class SetpointSource(StrEnum):
+    NONE = "none"          # send nothing (the autopilot flies itself, or a pilot does)
+    LEVEL_HOLD = "level"   # level attitude, zero climb rate
+    PLANNER = "planner"    # the NMPC's first input
+    POSITION_HOLD = "position"  # hover at the hold point (the planner with the goal at the hold point)
+
+
+class Request(StrEnum):
+    NONE = "none"
+    SET_GUIDED = "set_guided"
+    ARM = "arm"
+    TAKEOFF = "takeoff"
+    LAND = "land"
+
+
+class Command(StrEnum):
+    """Operator commands arriving from the ground station."""
+
+    ARM = "arm"
+    TAKEOFF = "takeoff"
+    HOLD = "hold"
+    LAND = "land"
+    RESUME = "resume"
+
+
+class FailsafeConfig(StrictModel):
+    mocap_hold_after_s: float = Field(0.2, gt=0, description="mocap age that triggers HOLD [s]")
+    mocap_land_after_s: float = Field(1.0, gt=0, description="mocap age that triggers LAND [s]")
+    planner_fail_hold_count: int = Field(5, ge=1, description="consecutive planner failures -> HOLD")
+    planner_fail_land_after_s: float = Field(2.0, gt=0, description="time in planner-failure HOLD -> LAND [s]")
+    link_lost_after_s: float = Field(1.0, gt=0, description="ground link silence that counts as lost [s]")
+    on_link_loss: Literal["hover", "land"] = "hover"
+    geofence_margin_m: float = Field(0.3, ge=0, description="distance outside the workspace before LAND [m]")
+    takeoff_altitude_m: float = Field(1.0, gt=0)
+    takeoff_done_tolerance_m: float = Field(0.15, gt=0)
+
+
+@dataclass(frozen=True)
+class Inputs:
+    t_s: float
+    autopilot_mode: str          # e.g. "GUIDED", "GUIDED_NOGPS", "STABILIZE", "LAND"
+    armed: bool
+    landed: bool
+    altitude_m: float | None     # from the estimate, None if unknown
+    mocap_age_s: float           # inf if never seen
+    planner_failures: int        # consecutive
+    ground_link_age_s: float     # inf if never seen
+    goal_reached: bool
+    has_goal: bool
+    inside_geofence: bool = True
+    battery_low: bool = False
+    command: Command | None = None
+
+
+@dataclass(frozen=True)
+class Decision:
+    state: FlightState
+    setpoint: SetpointSource
+    request: Request
+    events: tuple[str, ...] = ()
+
+
+GUIDED_MODES = ("GUIDED", "GUIDED_NOGPS")
+
+
+@dataclass
+class FlightStateMachine:
+    config: FailsafeConfig = field(default_factory=lambda: FailsafeConfig())
+    state: FlightState = FlightState.IDLE
+    _entered_s: float = 0.0
+    _hold_reason: str = ""
+    _link_lost: bool = False
+    _operator_hold: bool = False
+    _takeoff_requested: bool = False
+    events_log: list[tuple[float, str]] = field(default_factory=list)
+
+    def _go(self, t: float, new: FlightState, why: str, events: list[str]) -> None:
+        if new is not self.state:
+            msg = f"{self.state.value}->{new.value}: {why}"
+            events.append(msg)
+            self.events_log.append((t, msg))
+            self.state = new
+            self._entered_s = t
+
+    def update(self, i: Inputs) -> Decision:
+        ev: list[str] = []
+        cfg = self.config
+        s = self.state
+        airborne_states = (FlightState.TAKEOFF, FlightState.HOVER, FlightState.NMPC, FlightState.HOLD)
+
+        # A pilot's mode change wins over everything: stop commanding.
+        if s in (*airborne_states, FlightState.LAND) and i.autopilot_mode not in GUIDED_MODES \
+                and not (s is FlightState.LAND and i.autopilot_mode == "LAND"):
+            self._go(i.t_s, FlightState.PILOT, f"autopilot mode {i.autopilot_mode}", ev)
+        if self.state is FlightState.PILOT:
+            if not i.armed:
+                self._go(i.t_s, FlightState.IDLE, "disarmed under pilot control", ev)
+            return Decision(self.state, SetpointSource.NONE, Request.NONE, tuple(ev))
+
+        if s is not FlightState.IDLE and s is not FlightState.ARMING and not i.armed \
+                and s is not FlightState.LANDED:
+            self._go(i.t_s, FlightState.LANDED if i.landed else FlightState.IDLE, "disarmed", ev)
+
+        # Ground link bookkeeping (an event once per loss).
+        lost = i.ground_link_age_s > cfg.link_lost_after_s
+        if lost and not self._link_lost:
+            ev.append("ground link lost")
+            self.events_log.append((i.t_s, "ground link lost"))
+        if not lost and self._link_lost:
+            ev.append("ground link back")
+            self.events_log.append((i.t_s, "ground link back"))
+        self._link_lost = lost
+
+        if self.state in airborne_states:
+            if i.battery_low:
+                self._go(i.t_s, FlightState.LAND, "battery low", ev)
+            elif not i.inside_geofence:
+                self._go(i.t_s, FlightState.LAND, "geofence breached", ev)
+            elif i.mocap_age_s > cfg.mocap_land_after_s:
+                self._go(i.t_s, FlightState.LAND, f"mocap stale {i.mocap_age_s:.2f} s", ev)
+            elif i.command is Command.LAND:
+                self._go(i.t_s, FlightState.LAND, "operator land", ev)
+
+        s = self.state
+        cmd = i.command
+        if s is FlightState.IDLE:
+            if cmd in (Command.ARM, Command.TAKEOFF):
+                self._go(i.t_s, FlightState.ARMING, f"operator {cmd.value}", ev)
+                self._takeoff_requested = cmd is Command.TAKEOFF
+                req = Request.SET_GUIDED if i.autopilot_mode not in GUIDED_MODES else Request.ARM
+                return Decision(self.state, SetpointSource.NONE, req, tuple(ev))
+            return Decision(s, SetpointSource.NONE, Request.NONE, tuple(ev))
+        if s is FlightState.ARMING:
+            if i.autopilot_mode not in GUIDED_MODES:
+                return Decision(s, SetpointSource.NONE, Request.SET_GUIDED, tuple(ev))
+            if not i.armed:
+                if i.t_s - self._entered_s > 5.0:
+                    self._go(i.t_s, FlightState.IDLE, "arming timed out", ev)
+                    return Decision(self.state, SetpointSource.NONE, Request.NONE, tuple(ev))
+                return Decision(s, SetpointSource.NONE, Request.ARM, tuple(ev))
+            if cmd is Command.TAKEOFF or self._takeoff_requested:
+                self._takeoff_requested = False
+                self._go(i.t_s, FlightState.TAKEOFF, "armed, taking off", ev)
+                return Decision(self.state, SetpointSource.NONE, Request.TAKEOFF, tuple(ev))
+            return Decision(s, SetpointSource.NONE, Request.NONE, tuple(ev))
+        if s is FlightState.LANDED:
+            if cmd in (Command.ARM, Command.TAKEOFF):
+                self._go(i.t_s, FlightState.ARMING, f"operator {cmd.value}", ev)
+                self._takeoff_requested = cmd is Command.TAKEOFF
+                return Decision(self.state, SetpointSource.NONE, Request.ARM, tuple(ev))
+            return Decision(s, SetpointSource.NONE, Request.NONE, tuple(ev))
+        if s is FlightState.LAND:
+            if i.landed or not i.armed:
+                self._go(i.t_s, FlightState.LANDED, "touched down", ev)
+                return Decision(self.state, SetpointSource.NONE, Request.NONE, tuple(ev))
+            req = Request.LAND if i.autopilot_mode != "LAND" else Request.NONE
+            return Decision(s, SetpointSource.NONE, req, tuple(ev))
+        if s is FlightState.TAKEOFF:
+            alt = i.altitude_m
+            if alt is not None and abs(alt - cfg.takeoff_altitude_m) < cfg.takeoff_done_tolerance_m:
+                self._go(i.t_s, FlightState.HOVER, f"take-off complete at {alt:.2f} m", ev)
+            elif i.t_s - self._entered_s > 15.0:
+                self._go(i.t_s, FlightState.LAND, "take-off timed out", ev)
+                return Decision(self.state, SetpointSource.NONE, Request.LAND, tuple(ev))
+            else:
+                return Decision(s, SetpointSource.NONE, Request.NONE, tuple(ev))
+
+        # Airborne under our control: HOVER, NMPC, HOLD.
+        s = self.state
+        if cmd is Command.HOLD:
+            self._operator_hold = True
+            self._go(i.t_s, FlightState.HOVER, "operator hold", ev)
+        elif cmd is Command.RESUME:
+            self._operator_hold = False
+        mocap_stale = i.mocap_age_s > cfg.mocap_hold_after_s
+        planner_bad = i.planner_failures >= cfg.planner_fail_hold_count
+        if mocap_stale or planner_bad:
+            why = "mocap stale" if mocap_stale else f"planner failed {i.planner_failures}x"
+            if self.state is not FlightState.HOLD:
+                self._hold_reason = why
+                self._go(i.t_s, FlightState.HOLD, why, ev)
+            elif planner_bad and i.t_s - self._entered_s > cfg.planner_fail_land_after_s:
+                self._go(i.t_s, FlightState.LAND, "planner still failing", ev)
+                return Decision(self.state, SetpointSource.NONE, Request.LAND, tuple(ev))
+            return Decision(self.state, SetpointSource.LEVEL_HOLD, Request.NONE, tuple(ev))
+        if self.state is FlightState.HOLD:
+            self._go(i.t_s, FlightState.HOVER, f"recovered from {self._hold_reason}", ev)
+        if self._link_lost and cfg.on_link_loss == "land":
+            self._go(i.t_s, FlightState.LAND, "ground link lost", ev)
+            return Decision(self.state, SetpointSource.NONE, Request.LAND, tuple(ev))
+        if self.state is FlightState.HOVER and i.has_goal and not i.goal_reached and not self._operator_hold \
+                and not self._link_lost:
+            self._go(i.t_s, FlightState.NMPC, "goal set", ev)
+        elif self.state is FlightState.NMPC and (self._operator_hold or not i.has_goal):
+            self._go(i.t_s, FlightState.HOVER, "no goal", ev)
+        # With the link lost the current goal is finished (NMPC stays) and then the vehicle hovers.
+        if self.state is FlightState.NMPC:
+            return Decision(self.state, SetpointSource.PLANNER, Request.NONE, tuple(ev))
+        return Decision(self.state, SetpointSource.POSITION_HOLD, Request.NONE, tuple(ev))

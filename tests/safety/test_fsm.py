@@ -1,0 +1,124 @@
+"""The onboard flight state machine: the thesis' sequence and each failsafe's trigger and action."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from onboard.safety.fsm import (
+    Command,
+    FailsafeConfig,
+    FlightState,
+    FlightStateMachine,
+    Inputs,
+    Request,
+    SetpointSource,
+)
+
+BASE = Inputs(t_s=0.0, autopilot_mode="GUIDED", armed=False, landed=True, altitude_m=0.0, mocap_age_s=0.01,
+              planner_failures=0, ground_link_age_s=0.05, goal_reached=False, has_goal=False)
+
+
+def _fly_to_hover(fsm: FlightStateMachine) -> float:
+    d = fsm.update(replace(BASE, command=Command.TAKEOFF))
+    assert d.state is FlightState.ARMING and d.request is Request.ARM
+    d = fsm.update(replace(BASE, t_s=0.1, armed=True))
+    assert d.state is FlightState.TAKEOFF and d.request is Request.TAKEOFF
+    d = fsm.update(replace(BASE, t_s=2.0, armed=True, landed=False, altitude_m=1.02))
+    assert d.state is FlightState.HOVER and d.setpoint is SetpointSource.POSITION_HOLD
+    return 2.0
+
+
+def test_the_thesis_sequence_idle_armed_takeoff_hover_nmpc_land() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0)
+    d = fsm.update(replace(air, t_s=t + 0.05, has_goal=True))
+    assert d.state is FlightState.NMPC and d.setpoint is SetpointSource.PLANNER
+    d = fsm.update(replace(air, t_s=t + 0.1, has_goal=True, command=Command.LAND))
+    assert d.state is FlightState.LAND and d.request is Request.LAND and d.setpoint is SetpointSource.NONE
+    d = fsm.update(replace(air, t_s=t + 3.0, autopilot_mode="LAND", landed=True, armed=False))
+    assert d.state is FlightState.LANDED
+
+
+def test_stale_mocap_holds_level_then_lands() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    assert fsm.update(replace(air, t_s=t + 0.05)).state is FlightState.NMPC
+    d = fsm.update(replace(air, t_s=t + 0.3, mocap_age_s=0.25))
+    assert d.state is FlightState.HOLD and d.setpoint is SetpointSource.LEVEL_HOLD
+    d = fsm.update(replace(air, t_s=t + 1.2, mocap_age_s=1.05))
+    assert d.state is FlightState.LAND and d.setpoint is SetpointSource.NONE
+    assert any("mocap stale" in e for _, e in fsm.events_log)
+
+
+def test_mocap_returning_within_a_second_resumes_the_goal() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    fsm.update(replace(air, t_s=t + 0.05))
+    assert fsm.update(replace(air, t_s=t + 0.3, mocap_age_s=0.5)).state is FlightState.HOLD
+    d = fsm.update(replace(air, t_s=t + 0.4, mocap_age_s=0.01))
+    assert d.state is FlightState.NMPC and d.setpoint is SetpointSource.PLANNER
+
+
+def test_repeated_planner_failures_hold_then_land() -> None:
+    cfg = FailsafeConfig(planner_fail_hold_count=3, planner_fail_land_after_s=1.0)
+    fsm = FlightStateMachine(cfg)
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    fsm.update(replace(air, t_s=t + 0.05))
+    assert fsm.update(replace(air, t_s=t + 0.1, planner_failures=2)).state is FlightState.NMPC
+    assert fsm.update(replace(air, t_s=t + 0.15, planner_failures=3)).state is FlightState.HOLD
+    assert fsm.update(replace(air, t_s=t + 0.9, planner_failures=18)).state is FlightState.HOLD
+    assert fsm.update(replace(air, t_s=t + 1.2, planner_failures=20)).state is FlightState.LAND
+
+
+def test_a_pilot_mode_change_stops_the_setpoint_stream_at_once() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    fsm.update(replace(air, t_s=t + 0.05))
+    d = fsm.update(replace(air, t_s=t + 0.1, autopilot_mode="LOITER"))
+    assert d.state is FlightState.PILOT and d.setpoint is SetpointSource.NONE and d.request is Request.NONE
+    # even when our own failsafes would fire, the pilot keeps control
+    d = fsm.update(replace(air, t_s=t + 2.0, autopilot_mode="LOITER", mocap_age_s=math.inf))
+    assert d.state is FlightState.PILOT and d.request is Request.NONE
+
+
+def test_ground_link_loss_finishes_the_goal_then_hovers_by_default() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    fsm.update(replace(air, t_s=t + 0.05))
+    d = fsm.update(replace(air, t_s=t + 2.0, ground_link_age_s=1.5))
+    assert d.state is FlightState.NMPC and "ground link lost" in d.events
+    d = fsm.update(replace(air, t_s=t + 4.0, ground_link_age_s=3.5, goal_reached=True, has_goal=False))
+    assert d.state is FlightState.HOVER and d.setpoint is SetpointSource.POSITION_HOLD
+
+
+def test_ground_link_loss_lands_when_configured_to() -> None:
+    fsm = FlightStateMachine(FailsafeConfig(on_link_loss="land"))
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    d = fsm.update(replace(air, t_s=t + 2.0, ground_link_age_s=1.5))
+    assert d.state is FlightState.LAND
+
+
+def test_geofence_breach_and_low_battery_land() -> None:
+    for change in ({"inside_geofence": False}, {"battery_low": True}):
+        fsm = FlightStateMachine()
+        t = _fly_to_hover(fsm)
+        air = replace(BASE, armed=True, landed=False, altitude_m=1.0)
+        assert fsm.update(replace(air, t_s=t + 0.1, **change)).state is FlightState.LAND
+
+
+def test_operator_hold_stops_the_goal_until_resumed() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    fsm.update(replace(air, t_s=t + 0.05))
+    assert fsm.update(replace(air, t_s=t + 0.1, command=Command.HOLD)).state is FlightState.HOVER
+    assert fsm.update(replace(air, t_s=t + 0.2)).state is FlightState.HOVER
+    assert fsm.update(replace(air, t_s=t + 0.3, command=Command.RESUME)).state is FlightState.NMPC
