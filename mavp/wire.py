@@ -8,12 +8,19 @@ else) for a malformed payload, so receivers can count and drop it.
 Key expressions live under a vehicle namespace, so several vehicles can share one ground station::
 
     mavp/<vehicle>/mocap/<body>     MocapPose, one per tracked body per mocap frame
+
+:class:`MocapSubscriber` is the one receiver of that stream (estimator, ground station, tests); it takes
+an open ``zenoh.Session`` (this module does not import zenoh).
 """
 
 from __future__ import annotations
 
 import math
+import queue
 import re
+import threading
+from collections.abc import Callable
+from typing import Any
 
 import msgspec
 
@@ -87,3 +94,69 @@ def mocap_key(vehicle: str, body: str = "*") -> str:
     if body != "*":
         check_name(body, "body")
     return f"{ROOT}/{vehicle}/mocap/{body}"
+
+
+class MocapSubscriber:
+    """Receives every body of one vehicle's mocap stream (``mavp/<vehicle>/mocap/*``) from Zenoh.
+
+    Each sample is decoded with :func:`decode`; a malformed one (a :class:`WireError`, or a pose whose
+    ``body`` differs from its key's last chunk) is counted in ``malformed`` and dropped. Good poses go to
+    ``callback(pose)`` if given (called on Zenoh's thread: keep it short), else into ``queue`` (bounded;
+    when full the pose is dropped and counted in ``overflowed``). Close it (or use ``with``) before closing
+    the session::
+
+        with MocapSubscriber(session, "bebop") as sub:
+            pose = sub.get(timeout_s=1.0)
+    """
+
+    def __init__(self, session: Any, vehicle: str, callback: Callable[[MocapPose], None] | None = None,
+                 maxsize: int = 4096) -> None:
+        self.key = mocap_key(vehicle)
+        self.callback = callback
+        self.queue: queue.Queue[MocapPose] = queue.Queue(maxsize)
+        self.received = 0
+        self.malformed = 0
+        self.overflowed = 0
+        self.last_error: str | None = None
+        self._lock = threading.Lock()
+        self._sub = session.declare_subscriber(self.key, self._on_sample)
+
+    def _on_sample(self, sample: Any) -> None:
+        try:
+            pose = decode(bytes(sample.payload.to_bytes()))
+            body = str(sample.key_expr).rsplit("/", 1)[-1]
+            if not isinstance(pose, MocapPose) or pose.body != body:
+                raise WireError(f"pose of body {getattr(pose, 'body', '?')!r} published on key {body!r}")
+        except WireError as exc:
+            with self._lock:
+                self.malformed += 1
+                self.last_error = str(exc)
+            return
+        with self._lock:
+            self.received += 1
+        if self.callback is not None:
+            self.callback(pose)
+            return
+        try:
+            self.queue.put_nowait(pose)
+        except queue.Full:
+            with self._lock:
+                self.overflowed += 1
+
+    def get(self, timeout_s: float | None = None) -> MocapPose | None:
+        """The next queued pose, or None after ``timeout_s`` seconds without one."""
+        try:
+            return self.queue.get(timeout=timeout_s)
+        except queue.Empty:
+            return None
+
+    def close(self) -> None:
+        if self._sub is not None:
+            self._sub.undeclare()
+            self._sub = None
+
+    def __enter__(self) -> MocapSubscriber:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
