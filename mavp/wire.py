@@ -7,7 +7,16 @@ else) for a malformed payload, so receivers can count and drop it.
 
 Key expressions live under a vehicle namespace, so several vehicles can share one ground station::
 
-    mavp/<vehicle>/mocap/<body>     MocapPose, one per tracked body per mocap frame
+    mavp/<v>/mocap/<body>   MocapPose, one per tracked body per mocap frame (ground -> onboard)
+    mavp/<v>/goal           queryable (onboard): GoalRequest -> Reply (accepted, or rejected with a reason)
+    mavp/<v>/cmd            queryable (onboard): CommandRequest -> Reply
+    mavp/<v>/state          VehicleState, every control cycle (onboard)
+    mavp/<v>/plan           PlanMsg, every control cycle (onboard)
+    mavp/<v>/status         StatusMsg, every control cycle (onboard)
+    mavp/<v>/events         EventMsg, when something happens (any process)
+    mavp/<v>/people         ObstacleList: sizes and kinds of the tracked bodies (ground, 1 Hz)
+    mavp/<v>/alive/<role>   liveliness tokens (role: onboard, ground, bridge)
+    mavp/sim/<v>/mocap/<body>  the simulator's raw mocap stream, which ``mavp ground`` republishes
 
 :class:`MocapSubscriber` is the one receiver of that stream (estimator, ground station, tests); it takes
 an open ``zenoh.Session`` (this module does not import zenoh).
@@ -19,7 +28,7 @@ import math
 import queue
 import re
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import msgspec
@@ -48,7 +57,100 @@ class MocapPose(msgspec.Struct, frozen=True, tag="mocap_pose"):
     schema_version: int = SCHEMA_VERSION
 
 
-Message = MocapPose
+Vec3 = tuple[float, float, float]
+
+
+class GoalRequest(msgspec.Struct, frozen=True, tag="goal_request"):
+    """Fly to ``pos_enu_m``. ``goal_id`` increases per new goal; a moving goal re-sends with the same id."""
+
+    stamp_s: float
+    goal_id: int
+    pos_enu_m: Vec3
+    source: str = "ground"
+    schema_version: int = SCHEMA_VERSION
+
+
+class CommandRequest(msgspec.Struct, frozen=True, tag="command_request"):
+    """An operator command: ``arm``, ``takeoff``, ``hold``, ``resume``, ``land``."""
+
+    stamp_s: float
+    command: str
+    source: str = "ground"
+    schema_version: int = SCHEMA_VERSION
+
+
+class Reply(msgspec.Struct, frozen=True, tag="reply"):
+    stamp_s: float
+    accepted: bool
+    reason: str = ""
+    schema_version: int = SCHEMA_VERSION
+
+
+class VehicleState(msgspec.Struct, frozen=True, tag="vehicle_state"):
+    stamp_s: float
+    flight_state: str
+    autopilot_mode: str
+    armed: bool
+    pos_enu_m: Vec3
+    vel_enu_m_s: Vec3
+    payload_pos_enu_m: Vec3
+    swing_rad: tuple[float, float]
+    estimator_healthy: bool
+    goal_enu_m: Vec3 | None = None
+    goal_id: int = -1
+    schema_version: int = SCHEMA_VERSION
+
+
+class PlanMsg(msgspec.Struct, frozen=True, tag="plan"):
+    stamp_s: float
+    dt_s: float
+    quad_enu_m: list[Vec3]
+    payload_enu_m: list[Vec3]
+    status: str
+    schema_version: int = SCHEMA_VERSION
+
+
+class StatusMsg(msgspec.Struct, frozen=True, tag="status"):
+    stamp_s: float
+    flight_state: str
+    link_ok: bool
+    mocap_age_s: float
+    solve_ms: float
+    planner_status: str
+    planner_failures: int
+    loop_ms: float
+    deadline_misses: int
+    latency_ms: float
+    nearest_clearance_m: float
+    wire_malformed: int = 0
+    schema_version: int = SCHEMA_VERSION
+
+
+class EventMsg(msgspec.Struct, frozen=True, tag="event"):
+    stamp_s: float
+    source: str
+    text: str
+    schema_version: int = SCHEMA_VERSION
+
+
+class ObstacleInfo(msgspec.Struct, frozen=True):
+    name: str
+    size_m: Vec3
+    kind: str = "person"   # person | static | moving
+
+
+class ObstacleList(msgspec.Struct, frozen=True, tag="obstacle_list"):
+    stamp_s: float
+    obstacles: list[ObstacleInfo]
+    schema_version: int = SCHEMA_VERSION
+
+
+
+Message = (MocapPose | GoalRequest | CommandRequest | Reply | VehicleState | PlanMsg | StatusMsg | EventMsg
+           | ObstacleList)
+FLIGHT_MESSAGES: tuple[type, ...] = (GoalRequest, CommandRequest, Reply, VehicleState, PlanMsg, StatusMsg,
+                                     EventMsg, ObstacleList)
+COMMANDS = ("arm", "takeoff", "hold", "resume", "land")
 
 _encoder = msgspec.msgpack.Encoder()
 _decoder = msgspec.msgpack.Decoder(Message)
@@ -58,20 +160,34 @@ def encode(msg: Message) -> bytes:
     return _encoder.encode(msg)
 
 
+def _floats(value: Any) -> Iterator[float]:
+    if isinstance(value, float):
+        yield value
+    elif isinstance(value, tuple | list):
+        for v in value:
+            yield from _floats(v)
+    elif isinstance(value, msgspec.Struct):
+        for f in value.__struct_fields__:
+            yield from _floats(getattr(value, f))
+
+
 def _check_finite(msg: Message) -> None:
-    vals: list[float] = [msg.stamp_s, *msg.pos_enu_m]
+    """Every float of every message must be finite; a pose's quaternion must be unit (within 1e-2)."""
     if isinstance(msg, MocapPose) and msg.q_wxyz_body_to_enu is not None:
         q = msg.q_wxyz_body_to_enu
-        vals += list(q)
         n = math.sqrt(sum(c * c for c in q)) if all(math.isfinite(c) for c in q) else float("nan")
         if not (abs(n - 1.0) < 1e-2):
             raise WireError(f"quaternion of '{msg.body}' is not unit (norm {n})")
-    if not all(math.isfinite(v) for v in vals):
-        raise WireError(f"non-finite value in {type(msg).__name__} of '{msg.body}'")
+    if not all(math.isfinite(v) for v in _floats(msg)):
+        who = getattr(msg, "body", "")
+        raise WireError(f"non-finite value in {type(msg).__name__} {who}".rstrip())
 
 
-def decode(payload: bytes) -> Message:
-    """Decode and validate one message; raise :class:`WireError` on anything malformed."""
+def decode(payload: bytes, expect: type | tuple[type, ...] | None = None) -> Message:
+    """Decode and validate one message; raise :class:`WireError` on anything malformed.
+
+    ``expect`` restricts the accepted message type(s): a well-formed message of another type is an error.
+    """
     try:
         msg = _decoder.decode(payload)
     except (msgspec.DecodeError, msgspec.ValidationError, TypeError, ValueError) as exc:
@@ -79,6 +195,8 @@ def decode(payload: bytes) -> Message:
     if msg.schema_version != SCHEMA_VERSION:
         raise WireError(f"schema version {msg.schema_version}, this build speaks {SCHEMA_VERSION}")
     _check_finite(msg)
+    if expect is not None and not isinstance(msg, expect):
+        raise WireError(f"expected {expect}, got {type(msg).__name__}")
     return msg
 
 
@@ -96,6 +214,34 @@ def mocap_key(vehicle: str, body: str = "*") -> str:
     return f"{ROOT}/{vehicle}/mocap/{body}"
 
 
+def sim_mocap_key(vehicle: str, body: str = "*") -> str:
+    """``mavp/sim/<vehicle>/mocap/<body>``: the simulator's raw stream (a stand-in mocap system)."""
+    check_name(vehicle, "vehicle")
+    if body != "*":
+        check_name(body, "body")
+    return f"{ROOT}/sim/{vehicle}/mocap/{body}"
+
+
+TOPICS = ("goal", "cmd", "state", "plan", "status", "events", "people")
+ROLES = ("onboard", "ground", "bridge")
+
+
+def key(vehicle: str, topic: str) -> str:
+    """``mavp/<vehicle>/<topic>`` for one of :data:`TOPICS`."""
+    check_name(vehicle, "vehicle")
+    if topic not in TOPICS:
+        raise WireError(f"unknown topic {topic!r}; topics: {', '.join(TOPICS)}")
+    return f"{ROOT}/{vehicle}/{topic}"
+
+
+def alive_key(vehicle: str, role: str = "*") -> str:
+    """``mavp/<vehicle>/alive/<role>``: liveliness tokens that show each process appear and vanish."""
+    check_name(vehicle, "vehicle")
+    if role != "*" and role not in ROLES:
+        raise WireError(f"unknown role {role!r}; roles: {', '.join(ROLES)}")
+    return f"{ROOT}/{vehicle}/alive/{role}"
+
+
 class MocapSubscriber:
     """Receives every body of one vehicle's mocap stream (``mavp/<vehicle>/mocap/*``) from Zenoh.
 
@@ -110,8 +256,8 @@ class MocapSubscriber:
     """
 
     def __init__(self, session: Any, vehicle: str, callback: Callable[[MocapPose], None] | None = None,
-                 maxsize: int = 4096) -> None:
-        self.key = mocap_key(vehicle)
+                 maxsize: int = 4096, key_expr: str | None = None) -> None:
+        self.key = mocap_key(vehicle) if key_expr is None else key_expr
         self.callback = callback
         self.queue: queue.Queue[MocapPose] = queue.Queue(maxsize)
         self.received = 0
