@@ -55,6 +55,9 @@ class MocapPose(msgspec.Struct, frozen=True, tag="mocap_pose"):
     pos_enu_m: tuple[float, float, float]
     q_wxyz_body_to_enu: tuple[float, float, float, float] | None = None
     schema_version: int = SCHEMA_VERSION
+    # wall-clock (Unix) time at which the mocap system delivered the frame, for end-to-end latency
+    # between processes that share a clock (one machine, or chrony/PTP); None when unknown
+    capture_unix_s: float | None = None
 
 
 Vec3 = tuple[float, float, float]

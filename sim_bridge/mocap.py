@@ -30,9 +30,12 @@ Random draws happen in a fixed order per frame, so a seed reproduces a run exact
 from __future__ import annotations
 
 import math
+import time
 from collections import deque
+from collections.abc import Callable
 from typing import Any, Protocol
 
+import msgspec
 import numpy as np
 
 from mavp.wire import MocapPose, check_name, encode, mocap_key
@@ -144,9 +147,14 @@ class MocapPublisher:
     stalled runs), express (no batching: mocap is latency-critical).
     """
 
-    def __init__(self, session: Any, vehicle_name: str) -> None:
+    def __init__(self, session: Any, vehicle_name: str, key_fn: Callable[[str, str], str] = mocap_key,
+                 stamp_unix: bool = True) -> None:
+        """``key_fn(vehicle, body)`` gives each pose's key (``mavp.wire.sim_mocap_key`` for the simulator's
+        raw stream); ``stamp_unix`` fills ``capture_unix_s`` with the wall-clock time of publication."""
         import zenoh
 
+        self.key_fn = key_fn
+        self.stamp_unix = stamp_unix
         self.session = session
         self.vehicle_name = check_name(vehicle_name, "vehicle")
         self._zenoh = zenoh
@@ -157,13 +165,16 @@ class MocapPublisher:
         pub = self._publishers.get(body)
         if pub is None:
             pub = self.session.declare_publisher(
-                mocap_key(self.vehicle_name, body),
+                self.key_fn(self.vehicle_name, body),
                 congestion_control=self._zenoh.CongestionControl.BLOCK, express=True)
             self._publishers[body] = pub
         return pub
 
     def publish(self, frame: Frame) -> None:
+        now = time.time()
         for pose in frame:
+            if self.stamp_unix and pose.capture_unix_s is None:
+                pose = msgspec.structs.replace(pose, capture_unix_s=now)
             self._publisher(pose.body).put(encode(pose))
             self.published += 1
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterator
 
+import msgspec
 import pytest
 import zenoh
 
@@ -65,7 +66,9 @@ def test_published_frames_arrive_decoded_and_malformed_messages_are_counted_and_
         got = drain(sub)
         assert [(p.body, p.frame_seq) for p in got] == [(b, s) for s in range(1, 21)
                                                        for b in ("vehicle", "payload", "person1")]
-        assert got[3] == frame(2)[0]
+        before = time.time()
+        assert msgspec.structs.replace(got[3], capture_unix_s=None) == frame(2)[0]
+        assert got[3].capture_unix_s is not None and got[3].capture_unix_s <= before  # stamped on publish
         n_good, n_bad = sub.received, sub.malformed
         sim.put(mocap_key(VEHICLE, "vehicle"), b"\x93not msgpack of a pose")
         sim.put(mocap_key(VEHICLE, "payload"), encode(MocapPose("vehicle", 0.0, 1, (0.0, 0.0, 0.0))))
