@@ -1,0 +1,151 @@
+"""The bridge as a real process over UDP: garbage and bad values never crash it, lock-step is
+deterministic and ends every period with its marker, a tilt on the wire moves the vehicle the MAVLink way,
+and the ground truth is written at the end."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from mavp import frames
+from sim_bridge.demo import BridgeProcess, MavClient, free_udp_port, mav
+
+GUIDED, GUIDED_NOGPS = 4, 20
+
+
+def start(tmp_path: Path, *extra: str, name: str = "bridge") -> tuple[BridgeProcess, MavClient, Path]:
+    port = free_udp_port()
+    truth = tmp_path / f"{name}_truth.json"
+    client = MavClient(port)
+    proc = BridgeProcess(["--mavlink", f"udpout:127.0.0.1:{port}", "--truth-out", str(truth), *extra],
+                         tmp_path / f"{name}.log")
+    proc.__enter__()
+    client.connect(timeout_s=30)
+    return proc, client, truth
+
+
+def wait_marker(client: MavClient, t_ms: int) -> Any:
+    return client.wait(lambda m: m.get_type() == "LOCAL_POSITION_NED" and m.time_boot_ms == t_ms, 10.0)
+
+
+def test_garbage_bytes_and_bad_values_are_refused_with_statustext_and_never_crash(tmp_path):
+    proc, c, truth = start(tmp_path, "--lockstep")
+    try:
+        sock, peer = c.conn.port, next(iter(c.conn.clients))
+        rng = np.random.default_rng(1)
+        for _ in range(20):
+            sock.sendto(rng.integers(0, 256, rng.integers(1, 300)).astype(np.uint8).tobytes(), peer)
+        sock.sendto(bytes([0xFD, 9, 0, 0, 0, 255, 190, 0, 0, 0]) + b"\x01" * 12, peer)   # bad CRC
+        sock.sendto(b"\xfe" * 64, peer)
+        assert c.set_mode(99) == mav.MAV_RESULT_FAILED
+        assert c.command(12345, 1, 2, 3) == mav.MAV_RESULT_UNSUPPORTED
+        assert c.command(mav.MAV_CMD_USER_1, -5) == mav.MAV_RESULT_DENIED
+        assert c.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, math.nan) == mav.MAV_RESULT_DENIED
+        c.conn.mav.param_set_send(1, 1, b"GUID_TIMEOUT", 99.0, mav.MAV_PARAM_TYPE_REAL32)
+        pv = c.wait(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == "GUID_TIMEOUT")
+        assert pv.param_value == pytest.approx(5.0)
+        c.conn.mav.param_set_send(1, 1, b"ANGLE_MAX", math.nan, mav.MAV_PARAM_TYPE_INT16)
+        pv = c.wait(lambda m: m.get_type() == "PARAM_VALUE" and m.param_id == "ANGLE_MAX")
+        assert pv.param_value == pytest.approx(3000.0)
+        assert c.set_mode(GUIDED) == mav.MAV_RESULT_ACCEPTED and c.arm() == mav.MAV_RESULT_ACCEPTED
+        assert c.takeoff(math.nan) == mav.MAV_RESULT_DENIED
+        c.conn.mav.set_attitude_target_send(0, 1, 1, 7, [math.nan, 0, 0, 0], 0, 0, 0, 0.5)
+        c.conn.mav.set_attitude_target_send(0, 1, 1, 7, [2.0, 0, 0, 0], 0, 0, 0, 0.5)
+        c.conn.mav.set_attitude_target_send(0, 1, 1, 7, [1.0, 0, 0, 0], 0, 0, 0, math.inf)
+        c.conn.mav.set_position_target_local_ned_send(0, 1, 1, mav.MAV_FRAME_LOCAL_NED, 0b110111111000,
+                                                      math.nan, 0, -1, 0, 0, 0, 0, 0, 0, 0, 0)
+        assert c.step(3) == mav.MAV_RESULT_ACCEPTED           # still alive and stepping
+        c.heartbeat_now()
+        texts = " | ".join(c.statustexts)
+        for expected in ("clamped", "NaN/inf", "not unit", "thrust NaN/inf", "Position target refused"):
+            assert expected in texts
+        assert proc.proc is not None and proc.proc.poll() is None
+    finally:
+        proc.__exit__(None, None, None)
+        c.close()
+    report = json.loads(truth.read_text())
+    assert report["bad_packets"] > 0
+    assert report["final"]["armed"] is True and report["clock"] == "lockstep"
+
+
+def _lockstep_flight(tmp_path: Path, name: str) -> tuple[list[tuple[float, float, float]], dict]:
+    proc, c, truth = start(tmp_path, "--lockstep", "--seed", "3", name=name)
+    north_nose_down = frames.quat_from_euler(0.0, math.radians(-10.0), 0.0)
+    seen = []
+    try:
+        assert c.set_mode(GUIDED_NOGPS) == 0 and c.arm() == 0
+        for k in range(1, 41):
+            c.conn.mav.set_attitude_target_send(0, 1, 1, 7, [float(x) for x in north_nose_down],
+                                                0, 0, 0, 0.6)
+            m = wait_marker(c, 50 * k)
+            seen.append((m.x, m.y, m.z))
+    finally:
+        proc.__exit__(None, None, None)
+        c.close()
+    return seen, json.loads(truth.read_text())
+
+
+def test_lockstep_advances_one_period_per_setpoint_deterministically_and_nose_down_goes_north(tmp_path):
+    a, truth_a = _lockstep_flight(tmp_path, "a")
+    b, truth_b = _lockstep_flight(tmp_path, "b")
+    assert a == b                                             # bit-identical telemetry
+    assert truth_a["trajectory"] == truth_b["trajectory"]
+    assert truth_a["sim_time_s"] == pytest.approx(40 * 0.05)
+    assert truth_a["lockstep_periods"] == 40
+    north, east, down = a[-1]
+    assert north > 0.3 and abs(east) < 0.05 * north           # NED +x = north, as MAVLink says
+    assert down < -0.3                                         # thrust 0.6 climbs
+
+
+def test_streams_follow_simulated_time_and_truth_is_written_with_clearances(tmp_path):
+    cfg = tmp_path / "bridge.yaml"
+    cfg.write_text("start_pos_enu_m: [0.0, 0.0, 0.0]\n"
+                   "world:\n  obstacles:\n    - {name: pillar, kind: static, position_m: [0.5, 0.0, 0.9]}\n")
+    port = free_udp_port()
+    truth = tmp_path / "truth.json"
+    c = MavClient(port)
+    t0 = time.monotonic()
+    try:
+        with BridgeProcess(["--mavlink", f"udpout:127.0.0.1:{port}", "--config", str(cfg), "--speed", "10",
+                            "--duration", "3", "--truth-out", str(truth)], tmp_path / "b.log") as proc:
+            c.connect()
+            times: list[int] = []
+            while len(times) < 10:
+                times.append(c.wait_type("GLOBAL_POSITION_INT").time_boot_ms)
+            assert proc.proc is not None
+            proc.proc.wait(30)                                # --duration ends it by itself
+    finally:
+        c.close()
+    assert time.monotonic() - t0 < 30
+    report = json.loads(truth.read_text())
+    assert report["sim_time_s"] == pytest.approx(3.0, abs=0.02)
+    # the quad (radius 0.15 m) on the floor at the origin, the pillar's face at x = 0.25 m
+    assert report["clearance"]["min_clearance_by_obstacle_m"]["quad"]["pillar"] == pytest.approx(0.10, abs=1e-6)
+    g = c.last["GLOBAL_POSITION_INT"]
+    assert g.lat == pytest.approx(51.9906e7, abs=2) and g.relative_alt == 0
+    assert 80 <= np.median(np.diff(times)) <= 120            # 10 Hz of simulated time
+
+
+def test_a_misspelled_config_key_stops_the_bridge_with_the_legal_keys(tmp_path):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text("start_pos_enu: [0, 0, 0]\n")
+    r = subprocess.run([sys.executable, "-m", "sim_bridge", "--config", str(cfg), "--duration", "0.1"],
+                       capture_output=True, text=True, timeout=60, env=dict(os.environ))
+    assert r.returncode == 2
+    assert "start_pos_enu_m" in r.stderr and "legal keys" in r.stderr
+
+
+def test_the_cli_documents_its_options():
+    r = subprocess.run([sys.executable, "-m", "sim_bridge", "--help"], capture_output=True, text=True,
+                       timeout=60, env=dict(os.environ, COLUMNS="200"))
+    for opt in ("--mavlink", "--config", "--lockstep", "--speed", "--duration", "--seed", "--truth-out"):
+        assert opt in r.stdout
