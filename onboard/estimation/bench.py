@@ -35,9 +35,10 @@ import json
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+import typer
 
 from onboard import model
 from onboard.estimation.config import EstimatorConfig, load_estimator_config
@@ -177,8 +178,13 @@ def _print_case(name: str, case: dict[str, Any]) -> None:
           + ", ".join(f"{k}={v}" for k, v in case["counters"].items() if v))
 
 
-def bench_estimator(json_path: Path | None = None, seeds: int = 10, config: str = "default",
-                    baseline: str = "thesis", timing_rate_hz: float = 120.0) -> None:
+def bench_estimator(
+    json_path: Annotated[Path | None, typer.Option("--json", help="write the results as JSON (stable keys)")] = None,
+    seeds: Annotated[int, typer.Option(help="seeds per case (thesis: 10)")] = 10,
+    config: Annotated[str, typer.Option(help="estimator config under test (configs/estimator/NAME.yaml)")] = "default",
+    baseline: Annotated[str, typer.Option(help="baseline config (Table 11-2)")] = "thesis",
+    timing_rate_hz: Annotated[float, typer.Option(help="mocap rate of the per-update timing")] = 120.0,
+) -> None:
     """Table 11-3 beside the thesis, for the baseline (Table 11-2) and the flown config, two process-noise
     readings, with and without realistic mismatch; plus the per-update time at ``timing_rate_hz``."""
     cfgs = {"thesis" if baseline == "thesis" else baseline: load_estimator_config(baseline),

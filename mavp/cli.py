@@ -1,0 +1,59 @@
+"""``mavp``: the one operator command of the MAVP stack.
+
+Subcommands (each documents its options with ``--help``)::
+
+    mavp bridge      the simulated vehicle (SITL-style MAVLink autopilot + physics + emulated mocap)
+    mavp demo        the quick-start flight: bridge + client, writes a log and a report
+    mavp bench ...   benchmarks that print figures (planner, estimator)
+"""
+
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(help="MAVP: NMPC flight stack for a quadrotor with a swung payload among people.",
+                  no_args_is_help=True, add_completion=False)
+bench_app = typer.Typer(help="Benchmarks that print figures (medians, p99) and can write --json.",
+                        no_args_is_help=True)
+app.add_typer(bench_app, name="bench")
+
+
+def _register() -> None:
+    from onboard.cli import onboard
+    from sim_bridge.cli import bridge
+    from sim_bridge.demo import demo
+
+    app.command("bridge", help=bridge.__doc__)(bridge)
+    app.command("onboard", help=onboard.__doc__)(onboard)
+    app.command("demo", help=demo.__doc__)(demo)
+    try:
+        from onboard.planner.bench import bench_planner
+    except ImportError:  # pragma: no cover - planner package not installed yet
+        pass
+    else:
+        bench_app.command("planner", help=bench_planner.__doc__)(bench_planner)
+    try:
+        from onboard.estimation.bench import bench_estimator
+    except ImportError:  # pragma: no cover
+        pass
+    else:
+        bench_app.command("estimator", help=bench_estimator.__doc__)(bench_estimator)
+
+
+@app.command("version")
+def version() -> None:
+    """Print the package version."""
+    from mavp import __version__
+
+    typer.echo(__version__)
+
+
+_register()
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

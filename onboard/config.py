@@ -1,0 +1,71 @@
+"""The onboard process's configuration (``mavp onboard --config FILE``): a strict schema.
+
+Example (every key optional)::
+
+    vehicle: bebop2                     # configs/vehicles/<name>.yaml or a path
+    namespace: mavp1                    # Zenoh namespace mavp/<namespace>/...
+    link: udpin://127.0.0.1:14550       # the autopilot link (serial:///dev/ttyAMA0:921600 on hardware)
+    zenoh_listen: [tcp/127.0.0.1:0]     # reachable for the goal/cmd queryables (mavp.zenoh_config)
+    zenoh_connect: [tcp/127.0.0.1:7447]
+    rate_hz: 20                         # control loop rate (1 / planner dt)
+    planner: default                    # configs/planner/<name>.yaml or a path
+    planner_overrides: {horizon: 18}    # PlannerConfig fields changed for this run
+    estimator: default                  # configs/estimator/<name>.yaml or a path
+    failsafe: {mocap_hold_after_s: 0.2} # onboard.safety.fsm.FailsafeConfig
+    guided_mode: GUIDED                 # or GUIDED_NOGPS
+    forward_mocap_hz: 40                # VISION_POSITION_ESTIMATE to the autopilot's EKF (0: off)
+    goal_tolerance_m: 0.2               # "reached" (thesis V: distance stays below 0.2 m)
+    log: runs/onboard.mcap              # the flight log (MCAP)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field, field_validator
+
+from mavp.schema import StrictModel, load_yaml
+from mavp.wire import check_name
+from onboard.safety.fsm import FailsafeConfig
+
+
+class OnboardConfig(StrictModel):
+    vehicle: str = "bebop2"
+    namespace: str = "mavp1"
+    link: str = "udpin://127.0.0.1:14550"
+    zenoh_listen: tuple[str, ...] = ("tcp/127.0.0.1:0",)
+    zenoh_connect: tuple[str, ...] = ("tcp/127.0.0.1:7447",)
+    rate_hz: float = Field(20.0, gt=0.0, le=200.0)
+    planner: str = "default"
+    planner_overrides: dict[str, Any] = Field(default_factory=dict)
+    estimator: str = "default"
+    failsafe: FailsafeConfig = Field(default_factory=lambda: FailsafeConfig())
+    guided_mode: Literal["GUIDED", "GUIDED_NOGPS"] = "GUIDED"
+    forward_mocap_hz: float = Field(40.0, ge=0.0, le=100.0)
+    goal_tolerance_m: float = Field(0.2, gt=0.0)
+    hold_yaw_ned_deg: float | None = Field(None, description="heading to hold; None: the heading at start")
+    link_signing_key_hex: str | None = Field(None, description="MAVLink 2 signing key (64 hex chars)")
+    log: str | None = "runs/onboard.mcap"
+    lockstep: bool = False
+
+    @field_validator("namespace")
+    @classmethod
+    def _ns(cls, v: str) -> str:
+        return check_name(v, "namespace")
+
+    @field_validator("link_signing_key_hex")
+    @classmethod
+    def _key(cls, v: str | None) -> str | None:
+        if v is not None:
+            try:
+                raw = bytes.fromhex(v)
+            except ValueError:
+                raise ValueError("link_signing_key_hex must be hex digits") from None
+            if len(raw) != 32:
+                raise ValueError("link_signing_key_hex must hold 32 bytes (64 hex digits)")
+        return v
+
+
+def load_onboard_config(path: str | Path | None) -> OnboardConfig:
+    return OnboardConfig() if path is None else load_yaml(OnboardConfig, path)

@@ -1,0 +1,1 @@
+"""The onboard side's link to the autopilot: URIs, MAVLink session, setpoint mapping."""

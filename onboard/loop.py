@@ -1,0 +1,494 @@
+"""``mavp onboard``: the companion-computer process (estimator + NMPC + failsafes over MAVLink and Zenoh).
+
+Each control cycle (1 / ``rate_hz``, 20 Hz by default), with deadline monitoring:
+
+    newest mocap -> estimator (and people tracks) -> flight state machine -> planner
+    -> SET_ATTITUDE_TARGET (pymavlink) -> state / plan / status over Zenoh -> one log record
+
+Clocks. In real time the loop runs on the wall clock and tells time on the mocap clock as the newest
+frame's stamp plus the wall time since it arrived. In lock-step (``lockstep: true``, against
+``mavp bridge --lockstep``) the simulator's time advances only when we answer: every
+SET_ATTITUDE_TARGET advances one period, and in cycles that command nothing the loop sends the bridge's
+step command (MAV_CMD_USER_1); the period ends with LOCAL_POSITION_NED, whose ``time_boot_ms`` is the
+new time. While idle (never armed) the loop does not step, so the simulator waits for the operator.
+
+End-to-end latency is measured every cycle: wall time at the setpoint write minus the newest vehicle
+frame's ``capture_unix_s`` (the time the mocap system delivered it; same clock on one machine).
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from mavp import wire
+from mavp.flightlog import FlightLog
+from onboard.config import OnboardConfig
+from onboard.estimation.config import load_estimator_config
+from onboard.estimation.people import PeopleTracker
+from onboard.estimation.vehicle import Estimate, VehicleEstimator
+from onboard.ground_link import GroundLink
+from onboard.link.session import CommandResult, CopterMode, LinkError, VehicleSession
+from onboard.model.geometry import ellipsoid_axes_from_cuboid, quadric
+from onboard.model.params import load_vehicle
+from onboard.planner.config import load_planner_config
+from onboard.planner.planner import Planner
+from onboard.planner.types import ObstacleEstimate, PlanResult, Setpoint
+from onboard.safety.fsm import Command, Decision, FlightState, FlightStateMachine, Inputs, Request, SetpointSource
+
+MAV_CMD_USER_1 = 31010
+DEFAULT_PERSON_SIZE_M = (0.5, 0.5, 1.8)
+
+
+def _v3(a: Any) -> tuple[float, float, float]:
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+@dataclass
+class LoopStats:
+    cycles: int = 0
+    deadline_misses: int = 0
+    loop_ms: deque[float] = field(default_factory=lambda: deque(maxlen=100000))
+    solve_ms: deque[float] = field(default_factory=lambda: deque(maxlen=100000))
+    latency_ms: deque[float] = field(default_factory=lambda: deque(maxlen=100000))
+    planner_failures: int = 0
+    setpoints_sent: int = 0
+
+    def summary(self) -> dict[str, Any]:
+        def pct(d: deque[float], q: float) -> float | None:
+            return float(np.percentile(np.asarray(d), q)) if d else None
+
+        return {
+            "cycles": self.cycles, "deadline_misses": self.deadline_misses, "setpoints_sent": self.setpoints_sent,
+            "loop_ms": {"median": pct(self.loop_ms, 50), "p99": pct(self.loop_ms, 99),
+                        "max": max(self.loop_ms) if self.loop_ms else None},
+            "solve_ms": {"median": pct(self.solve_ms, 50), "p99": pct(self.solve_ms, 99),
+                         "max": max(self.solve_ms) if self.solve_ms else None},
+            "latency_ms": {"median": pct(self.latency_ms, 50), "p99": pct(self.latency_ms, 99)},
+            "planner_failures": self.planner_failures,
+        }
+
+
+class Onboard:
+    """The onboard process. ``Onboard(config).run(stop_event)``; everything it owns is closed on return."""
+
+    def __init__(self, config: OnboardConfig, progress: bool = True) -> None:
+        self.cfg = config
+        self.vehicle = load_vehicle(config.vehicle)
+        pcfg = load_planner_config(config.planner)
+        if config.planner_overrides:
+            pcfg = pcfg.replace(**config.planner_overrides)
+        self.planner_config = pcfg
+        self.planner = Planner(pcfg, self.vehicle, progress=progress)
+        self.estimator = VehicleEstimator(load_estimator_config(config.estimator), self.vehicle)
+        self.tracker = PeopleTracker()
+        self.fsm = FlightStateMachine(config.failsafe)
+        key = bytes.fromhex(config.link_signing_key_hex) if config.link_signing_key_hex else None
+        self.link = VehicleSession(config.link, signing_key=key)
+        self.ground = GroundLink(config.namespace, config.zenoh_listen, config.zenoh_connect,
+                                 validate_goal=self._validate_goal)
+        self.ground.on_mocap = self._forward_mocap
+        self.log = FlightLog(config.log, "onboard") if config.log else None
+        self.stats = LoopStats()
+        self.period_s = 1.0 / config.rate_hz
+        self.goal: np.ndarray | None = None
+        self.goal_id = -1
+        self.hold_point: np.ndarray | None = None
+        self.last_plan: PlanResult | None = None
+        self.events: list[tuple[float, str]] = []
+        self._pending: dict[int, dict[str, wire.MocapPose]] = {}
+        self._last_vehicle_pose: wire.MocapPose | None = None
+        self._last_vehicle_rx = -math.inf
+        self._yaw_ned: float | None = (math.radians(config.hold_yaw_ned_deg)
+                                       if config.hold_yaw_ned_deg is not None else None)
+        self._requests: queue.Queue[Request] = queue.Queue()
+        self._request_busy = threading.Event()
+        self._last_forward = 0.0
+        self._stepping = False
+        self._sim_t = 0.0
+        self.vision_send_errors = 0
+
+    # --- goal validation (runs on a Zenoh thread) ----------------------------------------------------
+    def _validate_goal(self, goal: wire.GoalRequest) -> str | None:
+        p = np.asarray(goal.pos_enu_m, float)
+        ws = self.planner_config.workspace
+        lo, hi = np.asarray(ws.min_enu_m, float), np.asarray(ws.max_enu_m, float)
+        margin = self.vehicle.quad_radius_m
+        lo_ok = lo + margin
+        lo_ok[2] = max(lo[2] + self.vehicle.cable_length_m, lo[2] + margin)  # the payload hangs below
+        if np.any(p < lo_ok) or np.any(p > hi - margin):
+            return (f"goal {tuple(round(float(c), 3) for c in p)} is outside the workspace "
+                    f"[{', '.join(f'{a:.2f}..{b:.2f}' for a, b in zip(lo_ok, hi - margin, strict=True))}] m")
+        info = self.ground.obstacle_info()
+        now = self._now()
+        for tr in self.tracker.tracks(now if now is not None else 0.0):
+            size = info[tr.name].size_m if tr.name in info else DEFAULT_PERSON_SIZE_M
+            axes = ellipsoid_axes_from_cuboid(size, self.planner_config.obstacles.buffer_m)
+            if float(quadric(p, tr.center_enu_m, axes)) <= 0.0:
+                return f"goal is inside obstacle '{tr.name}' (its bounding ellipsoid S_o)"
+        return None
+
+    # --- mocap ---------------------------------------------------------------------------------------
+    def _forward_mocap(self, pose: wire.MocapPose) -> None:
+        """VISION_POSITION_ESTIMATE to the autopilot's EKF at ``forward_mocap_hz`` (Zenoh thread)."""
+        if pose.body != "vehicle" or self.cfg.forward_mocap_hz <= 0 or pose.q_wxyz_body_to_enu is None:
+            return
+        now = time.monotonic()
+        if now - self._last_forward < 1.0 / self.cfg.forward_mocap_hz:
+            return
+        self._last_forward = now
+        try:
+            self.link.send_vision_position(int(pose.stamp_s * 1e6), pose.pos_enu_m, pose.q_wxyz_body_to_enu)
+        except (LinkError, ValueError):
+            self.vision_send_errors += 1  # never let the mocap thread die on a link hiccup
+
+    def _drain_mocap(self) -> int:
+        n = 0
+        while True:
+            try:
+                pose = self.ground.mocap.get_nowait()
+            except queue.Empty:
+                break
+            n += 1
+            if self.log is not None:
+                self.log.record(f"/mocap/{pose.body}", {
+                    "body": pose.body, "stamp_s": pose.stamp_s, "frame_seq": pose.frame_seq,
+                    "pos_enu_m": pose.pos_enu_m, "q_wxyz_body_to_enu": pose.q_wxyz_body_to_enu,
+                    "capture_unix_s": pose.capture_unix_s})
+            if pose.body in ("vehicle", "payload"):
+                self._pending.setdefault(pose.frame_seq, {})[pose.body] = pose
+                if pose.body == "vehicle":
+                    last = self._last_vehicle_pose
+                    if last is None or pose.stamp_s > last.stamp_s:
+                        self._last_vehicle_pose = pose
+                        self._last_vehicle_rx = time.monotonic()
+            else:
+                self.tracker.update(pose)
+        if self._pending:
+            newest = max(self._pending)
+            for seq in sorted(self._pending):
+                frame = self._pending[seq]
+                if "vehicle" in frame and ("payload" in frame or seq < newest):
+                    self.estimator.update_mocap(frame["vehicle"], frame.get("payload"))
+                    del self._pending[seq]
+                elif seq < newest - 10:
+                    del self._pending[seq]  # a payload without its vehicle pose: nothing to do
+        return n
+
+    def _now(self) -> float | None:
+        """Now on the mocap clock."""
+        if self.cfg.lockstep:
+            return self._sim_t
+        pose = self._last_vehicle_pose
+        if pose is None:
+            return None
+        return pose.stamp_s + (time.monotonic() - self._last_vehicle_rx)
+
+    def _mocap_age_s(self, now: float | None) -> float:
+        pose = self._last_vehicle_pose
+        if pose is None or now is None:
+            return math.inf
+        if self.cfg.lockstep:
+            return max(0.0, now - pose.stamp_s)
+        return time.monotonic() - self._last_vehicle_rx
+
+    # --- autopilot requests ----------------------------------------------------------------------------
+    def _do_request(self, req: Request) -> None:
+        mode = CopterMode.GUIDED if self.cfg.guided_mode == "GUIDED" else CopterMode.GUIDED_NOGPS
+        res: CommandResult | None = None
+        if req is Request.SET_GUIDED:
+            res = self.link.set_mode(mode)
+        elif req is Request.ARM:
+            res = self.link.arm()
+        elif req is Request.TAKEOFF:
+            res = self.link.takeoff(self.cfg.failsafe.takeoff_altitude_m)
+        elif req is Request.LAND:
+            res = self.link.land()
+        if res is not None and res is not CommandResult.ACCEPTED:
+            self._event(f"autopilot {req.value}: {res.value}")
+
+    def _request_worker(self, stop: threading.Event) -> None:
+        while not stop.is_set():
+            try:
+                req = self._requests.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            try:
+                self._do_request(req)
+            except LinkError as exc:
+                self._event(f"autopilot {req.value} failed: {exc}")
+            finally:
+                self._request_busy.clear()
+
+    def _request(self, req: Request) -> None:
+        if req is Request.NONE:
+            return
+        if self.cfg.lockstep:  # the bridge answers at once without advancing time
+            self._do_request(req)
+            return
+        if not self._request_busy.is_set():
+            self._request_busy.set()
+            self._requests.put(req)
+
+    # --- one cycle -------------------------------------------------------------------------------------
+    def _event(self, text: str) -> None:
+        now = self._now() or 0.0
+        self.events.append((now, text))
+        self.ground.event(now, text)
+        if self.log is not None:
+            self.log.record("/events", {"t_s": now, "source": "onboard", "text": text})
+
+    def _obstacles(self, now: float) -> list[ObstacleEstimate]:
+        info = self.ground.obstacle_info()
+        out = []
+        for tr in self.tracker.tracks(now):
+            o = info.get(tr.name)
+            size = o.size_m if o is not None else DEFAULT_PERSON_SIZE_M
+            vel = np.zeros(3) if (o is not None and o.kind == "static") else tr.vel_enu_m_s
+            out.append(ObstacleEstimate(tr.name, tr.center_enu_m, vel, np.asarray(size, float)))
+        return out
+
+    def _take_operator_input(self) -> Command | None:
+        while True:
+            try:
+                g = self.ground.goals.get_nowait()
+            except queue.Empty:
+                break
+            new = g.goal_id != self.goal_id
+            self.goal, self.goal_id = np.asarray(g.pos_enu_m, float), g.goal_id
+            if new:
+                self._event(f"goal {g.goal_id} accepted: {tuple(round(c, 3) for c in g.pos_enu_m)}")
+        cmd: Command | None = None
+        while True:
+            try:
+                c = self.ground.commands.get_nowait()
+            except queue.Empty:
+                break
+            cmd = Command(c.command)
+            self._event(f"operator command {c.command}")
+        return cmd
+
+    def cycle(self) -> Decision:
+        t0 = time.perf_counter()
+        self._drain_mocap()
+        now = self._now()
+        cmd = self._take_operator_input()
+        tel = self.link.telemetry()
+        est: Estimate | None = None
+        if now is not None and self.estimator.initialised:
+            self.estimator.predict_to(now)
+            est = self.estimator.estimate(now)
+        if self._yaw_ned is None and tel.heartbeat_t_s > -math.inf:
+            self._yaw_ned = tel.attitude_ned_rad[2]
+        goal_reached = bool(est is not None and self.goal is not None
+                            and np.linalg.norm(est.pos_enu_m - self.goal) < self.cfg.goal_tolerance_m)
+        link_age = self.ground.ground_link_age_s()
+        link_lost = link_age > self.cfg.failsafe.link_lost_after_s
+        has_goal = self.goal is not None and not (link_lost and goal_reached)
+        ws = self.planner_config.workspace
+        inside = True
+        if est is not None:
+            m = self.cfg.failsafe.geofence_margin_m
+            inside = bool(np.all(est.pos_enu_m >= np.asarray(ws.min_enu_m) - m)
+                          and np.all(est.pos_enu_m <= np.asarray(ws.max_enu_m) + m))
+        inputs = Inputs(
+            t_s=now if now is not None else time.monotonic(), autopilot_mode=tel.mode, armed=tel.armed,
+            landed=tel.landed, altitude_m=float(est.pos_enu_m[2]) if est is not None else None,
+            mocap_age_s=self._mocap_age_s(now), planner_failures=self.planner.consecutive_failures,
+            ground_link_age_s=link_age, goal_reached=goal_reached, has_goal=has_goal,
+            inside_geofence=inside, battery_low=0 <= tel.battery_remaining_pct < 15, command=cmd)
+        prev_state = self.fsm.state
+        decision = self.fsm.update(inputs)
+        for e in decision.events:
+            self._event(e)
+        if decision.state is FlightState.HOVER and prev_state is not FlightState.HOVER and est is not None:
+            self.hold_point = self.goal.copy() if (self.goal is not None and goal_reached) \
+                else est.pos_enu_m.copy()
+        if decision.state is FlightState.NMPC and link_lost and goal_reached:
+            self.hold_point = self.goal
+        self._request(decision.request)
+
+        setpoint: Setpoint | None = None
+        plan: PlanResult | None = None
+        if decision.setpoint is SetpointSource.LEVEL_HOLD:
+            setpoint = Setpoint(0.0, 0.0, 0.0)
+        elif decision.setpoint in (SetpointSource.PLANNER, SetpointSource.POSITION_HOLD) and est is not None:
+            target = self.goal if decision.setpoint is SetpointSource.PLANNER else self.hold_point
+            if target is None:
+                target = est.pos_enu_m
+            plan = self.planner.solve(est.x, target, self._obstacles(now or 0.0))
+            self.stats.solve_ms.append(plan.solve_time_s * 1e3)
+            if not plan.status.fresh:
+                self.stats.planner_failures += 1
+            setpoint = plan.u0
+            self.last_plan = plan
+        sent = False
+        if setpoint is not None and self._yaw_ned is not None:
+            try:
+                t_boot_ms = int((now or 0.0) * 1000)
+                self.link.send_attitude(setpoint, self._yaw_ned, t_boot_ms)
+                sent = True
+                self.stats.setpoints_sent += 1
+                self.estimator.record_command(now or 0.0, setpoint.as_array())
+            except (LinkError, ValueError) as exc:
+                self._event(f"setpoint not sent: {exc}")
+        else:
+            self.estimator.record_command(now or 0.0, np.zeros(3))
+        latency_ms = math.nan
+        pose = self._last_vehicle_pose
+        if sent and pose is not None and pose.capture_unix_s is not None:
+            latency_ms = (time.time() - pose.capture_unix_s) * 1e3
+            self.stats.latency_ms.append(latency_ms)
+        loop_ms = (time.perf_counter() - t0) * 1e3
+        self.stats.loop_ms.append(loop_ms)
+        self.stats.cycles += 1
+        if loop_ms > self.period_s * 1e3:
+            self.stats.deadline_misses += 1
+        self._publish(now, decision, tel.mode, tel.armed, est, plan, loop_ms, latency_ms, link_age)
+        self._log_cycle(now, decision, est, plan, setpoint, loop_ms, latency_ms, tel.mode)
+        self._stepping = self._stepping or decision.state is not FlightState.IDLE
+        return decision
+
+    # --- output ----------------------------------------------------------------------------------------
+    def _nearest_clearance(self, est: Estimate | None, now: float) -> float:
+        if est is None:
+            return math.inf
+        from onboard.model import payload_position
+
+        best = math.inf
+        p_l = payload_position(est.x, self.vehicle)
+        for ob in self._obstacles(now):
+            half = ob.size_m / 2
+            for p in (est.pos_enu_m, p_l):
+                d = np.maximum(np.abs(p - ob.center_enu_m) - half, 0.0)
+                best = min(best, float(np.linalg.norm(d)))
+        return best
+
+    def _publish(self, now: float | None, d: Decision, mode: str, armed: bool, est: Estimate | None,
+                 plan: PlanResult | None, loop_ms: float, latency_ms: float, link_age: float) -> None:
+        stamp = now if now is not None else 0.0
+        if est is not None:
+            from onboard.model import payload_position
+
+            p_l = payload_position(est.x, self.vehicle)
+            self.ground.publish("state", wire.VehicleState(
+                stamp_s=stamp, flight_state=d.state.value, autopilot_mode=mode, armed=armed,
+                pos_enu_m=_v3(est.pos_enu_m), vel_enu_m_s=_v3(est.vel_enu_m_s),
+                payload_pos_enu_m=_v3(p_l), swing_rad=(float(est.swing_rad[0]),
+                                                                     float(est.swing_rad[1])),
+                estimator_healthy=est.healthy,
+                goal_enu_m=_v3(self.goal) if self.goal is not None else None,
+                goal_id=self.goal_id))
+        if plan is not None:
+            self.ground.publish("plan", wire.PlanMsg(
+                stamp_s=stamp, dt_s=self.planner_config.dt_s,
+                quad_enu_m=[_v3(r) for r in plan.x_traj[:, 6:9]],
+                payload_enu_m=[_v3(r) for r in plan.payload_traj],
+                status=plan.status.name))
+        age = self._mocap_age_s(now)
+        self.ground.publish("status", wire.StatusMsg(
+            stamp_s=stamp, flight_state=d.state.value, link_ok=link_age <= self.cfg.failsafe.link_lost_after_s,
+            mocap_age_s=min(age, 1e9), solve_ms=plan.solve_time_s * 1e3 if plan is not None else 0.0,
+            planner_status=plan.status.name if plan is not None else "NONE",
+            planner_failures=self.planner.consecutive_failures, loop_ms=loop_ms,
+            deadline_misses=self.stats.deadline_misses,
+            latency_ms=latency_ms if math.isfinite(latency_ms) else 0.0,
+            nearest_clearance_m=min(self._nearest_clearance(est, stamp), 1e9),
+            wire_malformed=self.ground.mocap_malformed() + self.ground.counters.queries_malformed))
+
+    def _log_cycle(self, now: float | None, d: Decision, est: Estimate | None, plan: PlanResult | None,
+                   sp: Setpoint | None, loop_ms: float, latency_ms: float, mode: str) -> None:
+        if self.log is None:
+            return
+        rec: dict[str, Any] = {
+            "t_s": now, "wall_unix_s": time.time(), "state": d.state.value, "setpoint_source": d.setpoint.value,
+            "autopilot_mode": mode, "loop_ms": loop_ms, "latency_ms": latency_ms,
+            "deadline_misses": self.stats.deadline_misses,
+            "goal_enu_m": self.goal, "goal_id": self.goal_id,
+            "setpoint": None if sp is None else {"pitch_cmd_rad": sp.pitch_cmd_rad, "roll_cmd_rad": sp.roll_cmd_rad,
+                                                 "climb_rate_cmd_m_s": sp.climb_rate_cmd_m_s},
+            "mocap_age_s": self._mocap_age_s(now),
+        }
+        if est is not None:
+            rec["estimate"] = {"x": est.x, "cov_diag": est.cov_diag, "healthy": est.healthy, "nis": est.nis,
+                               "age_s": est.age_s}
+        if plan is not None:
+            rec["plan"] = {"status": plan.status.name, "iterations": plan.iterations,
+                           "solve_ms": plan.solve_time_s * 1e3, "max_slack": plan.max_slack,
+                           "physical_violation": plan.physical_violation,
+                           "consecutive_failures": plan.consecutive_failures, "cost": plan.cost,
+                           "quad_enu_m": plan.x_traj[:, 6:9], "payload_enu_m": plan.payload_traj,
+                           "obstacles_used": list(plan.obstacles_used)}
+        self.log.record("/onboard/cycle", rec)
+
+    # --- main ------------------------------------------------------------------------------------------
+    def open(self, timeout_s: float = 30.0) -> None:
+        self.ground.open()
+        self.link.open(timeout_s=timeout_s)
+        try:
+            self.link.load_climb_mapping()
+        except LinkError as exc:
+            self._event(f"WPNAV_SPEED_UP/DN not read ({exc}); using ArduCopter defaults 250/150 cm/s")
+
+    def close(self) -> None:
+        self.link.close()
+        self.ground.close()
+        if self.log is not None:
+            self.log.record("/onboard/summary", self.stats.summary())
+            self.log.close()
+
+    def _lockstep_advance(self, sent_setpoint: bool) -> None:
+        """Wait for the bridge's end-of-period marker (and step it when we sent no setpoint)."""
+        before = self.link.telemetry().time_boot_s
+        if not sent_setpoint:
+            self.link.command(MAV_CMD_USER_1, (1.0,), timeout_s=5.0, retries=0)
+        deadline = time.monotonic() + 5.0
+        while self.link.telemetry().time_boot_s <= before and time.monotonic() < deadline:
+            time.sleep(0.0005)
+        self._sim_t = self.link.telemetry().time_boot_s
+        # the period's mocap frames were published before the marker; give Zenoh a moment to deliver
+        wait_until = time.monotonic() + 0.05
+        while time.monotonic() < wait_until:
+            pose = self._last_vehicle_pose
+            if not self.ground.mocap.empty() or (pose is not None and pose.stamp_s >= self._sim_t - 1e-3):
+                break
+            time.sleep(0.0005)
+
+    def run(self, stop: threading.Event, duration_s: float | None = None) -> dict[str, Any]:
+        worker = threading.Thread(target=self._request_worker, args=(stop,), daemon=True)
+        self.open()
+        worker.start()
+        self._sim_t = self.link.telemetry().time_boot_s
+        self._event(f"onboard up: {self.cfg.namespace} on {self.cfg.link}, lockstep={self.cfg.lockstep}")
+        t_start = time.monotonic()
+        next_t = time.monotonic()
+        try:
+            while not stop.is_set():
+                sent_before = self.stats.setpoints_sent
+                self.cycle()
+                if duration_s is not None and (self._now() or 0.0) >= duration_s and self.cfg.lockstep:
+                    break
+                if duration_s is not None and not self.cfg.lockstep and time.monotonic() - t_start > duration_s:
+                    break
+                if self.cfg.lockstep:
+                    if self._stepping:
+                        self._lockstep_advance(self.stats.setpoints_sent > sent_before)
+                    else:
+                        time.sleep(self.period_s / 4)
+                else:
+                    next_t += self.period_s
+                    delay = next_t - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                    else:
+                        next_t = time.monotonic()  # fell behind: do not burst to catch up
+        finally:
+            self.close()
+        return self.stats.summary()
