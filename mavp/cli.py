@@ -19,6 +19,8 @@ app.add_typer(bench_app, name="bench")
 
 
 def _register() -> None:
+    from groundstation.cli import arm, goal, ground, hold, land, takeoff
+    from mavp.sim.cli import sim
     from onboard.cli import onboard
     from sim_bridge.cli import bridge
     from sim_bridge.demo import demo
@@ -26,6 +28,10 @@ def _register() -> None:
     app.command("bridge", help=bridge.__doc__)(bridge)
     app.command("onboard", help=onboard.__doc__)(onboard)
     app.command("demo", help=demo.__doc__)(demo)
+    app.command("ground", help=ground.__doc__)(ground)
+    app.command("sim", help=sim.__doc__)(sim)
+    for fn in (goal, arm, takeoff, hold, land):
+        app.command(fn.__name__, help=fn.__doc__)(fn)
     try:
         from onboard.planner.bench import bench_planner
     except ImportError:  # pragma: no cover - planner package not installed yet

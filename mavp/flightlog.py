@@ -26,17 +26,17 @@ class LogFormatError(ValueError):
 LOG_PROFILE = "mavp"
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
     """NaN/inf become None (JSON has neither); numpy scalars/arrays become lists."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     tolist = getattr(value, "tolist", None)
     if callable(tolist):
-        return _jsonable(tolist())
+        return jsonable(tolist())
     return value
 
 
@@ -69,7 +69,7 @@ class FlightLog:
     def record(self, topic: str, data: Mapping[str, Any], log_time_ns: int | None = None) -> None:
         if self.closed:
             return
-        payload = json.dumps(_jsonable(data), separators=(",", ":")).encode()
+        payload = json.dumps(jsonable(data), separators=(",", ":")).encode()
         if log_time_ns is None:
             self.channel(topic).log(payload)
         else:

@@ -446,7 +446,7 @@ class Onboard:
 
     def _lockstep_advance(self, sent_setpoint: bool) -> None:
         """Wait for the bridge's end-of-period marker (and step it when we sent no setpoint)."""
-        before = self.link.telemetry().time_boot_s
+        before = self._sim_t  # the last period's marker: the new one may already be in (no race)
         if not sent_setpoint:
             self.link.command(MAV_CMD_USER_1, (1.0,), timeout_s=5.0, retries=0)
         deadline = time.monotonic() + 5.0

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from mavp import frames
+from mavp.wire import mocap_key, sim_mocap_key
 from onboard.model import hover_state, load_vehicle
 from sim_bridge.autopilot import Autopilot, Truth
 from sim_bridge.clearance import GroundTruthRecorder
@@ -63,7 +64,7 @@ from sim_bridge.plant import Plant
 from sim_bridge.world import World
 
 MAX_LAG_S = 0.25
-TRAJECTORY_PERIOD_S = 0.1
+TRAJECTORY_PERIOD_S = 0.02  # the truth trajectory written to --truth-out (50 Hz: time-to-goal to 20 ms)
 LOCKSTEP_MARKERS = ("ATTITUDE", "LOCAL_POSITION_NED")
 
 
@@ -85,7 +86,8 @@ class Bridge:
     """The simulated vehicle and its MAVLink face; :meth:`run` is the process' main loop."""
 
     def __init__(self, config: BridgeConfig, mavlink_uris: list[str], lockstep: bool = False,
-                 speed: float = 1.0, seed: int = 0, log: Callable[[str], None] | None = None) -> None:
+                 speed: float = 1.0, seed: int = 0, log: Callable[[str], None] | None = None,
+                 signing_key: bytes | None = None) -> None:
         if not (math.isfinite(speed) and speed > 0):
             raise ValueError(f"speed must be a positive real-time factor, got {speed}")
         self.config = config
@@ -103,8 +105,10 @@ class Bridge:
         self.params = ParamServer(dict(config.params))
         self.autopilot = Autopilot(self.params, math.radians(config.max_tilt_deg), yaw_ned)
         o = config.origin
+        if signing_key is None and config.signing_key_hex is not None:
+            signing_key = bytes.fromhex(config.signing_key_hex)
         self.server = MavlinkServer(mavlink_uris, self.autopilot, self.params,
-                                    Origin(o.lat_deg, o.lon_deg, o.alt_m), lockstep, self.log)
+                                    Origin(o.lat_deg, o.lon_deg, o.alt_m), lockstep, self.log, signing_key)
         self._zenoh: Any = None
         self.publisher: MocapPublisher | None = None
         if config.zenoh_listen or config.zenoh_connect:
@@ -114,7 +118,8 @@ class Bridge:
 
             self._zenoh = zenoh.open(peer_config(listen=list(config.zenoh_listen),
                                                  connect=list(config.zenoh_connect)))
-            self.publisher = MocapPublisher(self._zenoh, config.vehicle_name)
+            key_fn = sim_mocap_key if config.mocap_topic == "sim" else mocap_key
+            self.publisher = MocapPublisher(self._zenoh, config.vehicle_name, key_fn=key_fn)
         self.steps = 0
         self.overruns = 0
         self.lockstep_periods = 0
@@ -214,7 +219,8 @@ class Bridge:
 
     def run(self, duration_s: float | None = None) -> None:
         self.log(f"{'lock-step' if self.lockstep else f'real time x{self.speed:g}'}; MAVLink on "
-                 + ", ".join(link.uri for link in self.server.links))
+                 + ", ".join(link.uri for link in self.server.links)
+                 + ("; MAVLink 2 signing on" if self.server.signing.enabled else ""))
         if self.lockstep:
             self._run_lockstep(duration_s)
         else:
@@ -277,6 +283,7 @@ class Bridge:
             "lockstep_periods": self.lockstep_periods,
             "overruns": self.overruns,
             "bad_packets": self.server.bad_packets,
+            "mavlink": self.server.counters(),
             "mocap": {"captured": self.mocap.frames_captured, "dropped": self.mocap.frames_dropped,
                       "skipped": self.mocap.frames_skipped,
                       "published_poses": self.publisher.published if self.publisher else 0},
@@ -301,13 +308,13 @@ class Bridge:
 
 def run_bridge(config: BridgeConfig, mavlink_uris: list[str], lockstep: bool = False, speed: float = 1.0,
                duration_s: float | None = None, seed: int = 0, truth_out: Path | None = None,
-               quiet: bool = False) -> dict[str, Any]:
+               quiet: bool = False, signing_key: bytes | None = None) -> dict[str, Any]:
     """Run a bridge until ``duration_s`` (simulated) or SIGTERM/SIGINT; return the truth report."""
     def _print(s: str) -> None:
         if not quiet:
             print(s, file=sys.stdout, flush=True)
 
-    bridge = Bridge(config, mavlink_uris, lockstep, speed, seed, _print)
+    bridge = Bridge(config, mavlink_uris, lockstep, speed, seed, _print, signing_key)
 
     def _stop(signum: int, frame: Any) -> None:
         bridge.stop_requested = True
@@ -323,5 +330,7 @@ def run_bridge(config: BridgeConfig, mavlink_uris: list[str], lockstep: bool = F
         report = bridge.truth_report()
         bridge.close(truth_out)
         bridge.log(f"stopped: {bridge.steps} physics steps, {bridge.overruns} overruns, "
-                   f"{bridge.server.bad_packets} bad packets")
+                   f"{bridge.server.bad_packets} bad packets; MAVLink refusals "
+                   f"{json.dumps(bridge.server.counters()['refused'])}; signing "
+                   f"{json.dumps(bridge.server.signing.counters())}")
     return report

@@ -18,14 +18,18 @@ Example (every key optional)::
     sim_dt_s: 0.01                     # autopilot / physics step (split at mocap frame times)
     lockstep_period_s: 0.05            # simulated time per lock-step "step"
     max_tilt_deg: 30.0                 # the model's tilt limit (ANGLE_MAX may lower it)
+    signing_key_hex: null              # MAVLink 2 signing key, 64 hex digits (or --signing-key-file)
 """
 
 from __future__ import annotations
+
+from typing import Literal
 
 from pydantic import Field, field_validator
 
 from mavp.schema import StrictModel
 from mavp.wire import check_name
+from onboard.link.session import parse_signing_key
 from sim_bridge.fidelity import FidelityConfig
 from sim_bridge.params import SPECS
 from sim_bridge.world import WorldSpec
@@ -52,11 +56,16 @@ class BridgeConfig(StrictModel):
     fidelity: FidelityConfig = Field(default_factory=FidelityConfig)
     world: WorldSpec = Field(default_factory=WorldSpec)
     zenoh_listen: tuple[str, ...] = ()
+    mocap_topic: Literal["vehicle", "sim"] = Field(
+        default="vehicle", description="publish mocap on mavp/<v>/mocap/<body> (as a mocap system feeding "
+        "the onboard side directly) or on mavp/sim/<v>/mocap/<body> (for `mavp ground` to republish)")
     zenoh_connect: tuple[str, ...] = ()
     params: dict[str, float] = Field(default_factory=dict)
     sim_dt_s: float = Field(default=0.01, gt=0.0, le=0.05)
     lockstep_period_s: float = Field(default=0.05, gt=0.0, le=1.0)
     max_tilt_deg: float = Field(default=30.0, gt=0.0, le=60.0)
+    signing_key_hex: str | None = Field(default=None, description="MAVLink 2 signing key (64 hex digits); "
+                                        "on: unsigned, badly signed and replayed frames are refused")
 
     @field_validator("vehicle_name")
     @classmethod
@@ -70,6 +79,13 @@ class BridgeConfig(StrictModel):
         unknown = sorted(set(v) - known)
         if unknown:
             raise ValueError(f"unknown parameter(s) {unknown}; known: {', '.join(sorted(known))}")
+        return v
+
+    @field_validator("signing_key_hex")
+    @classmethod
+    def _key(cls, v: str | None) -> str | None:
+        if v is not None:
+            parse_signing_key(v)
         return v
 
     @field_validator("zenoh_listen", "zenoh_connect")

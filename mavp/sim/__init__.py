@@ -1,0 +1,1 @@
+"""``mavp sim``: fly a scenario with the whole stack (bridge, onboard, ground) as separate processes."""

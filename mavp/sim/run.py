@@ -1,0 +1,271 @@
+"""``mavp sim SCENARIO.yaml --out DIR``: the whole stack against the simulated vehicle, end to end.
+
+Three processes on loopback, as on a real bench: ``mavp ground`` (the Zenoh hub: republishes the
+simulator's mocap, runs the scenario's goal program, logs), ``mavp bridge`` (physics, people, mocap,
+ArduCopter-like MAVLink) and ``mavp onboard`` (estimator, NMPC, failsafes) — real UDP MAVLink between
+bridge and onboard, real Zenoh sessions between all three. This process only conducts: it commands the
+take-off, watches the onboard's VehicleState, ends the run (optionally landing), stops everything, and
+writes ``DIR/metrics.json`` (:mod:`mavp.sim.metrics`), ``DIR/report.md``, the logs and the configs used.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from mavp.flightlog import jsonable
+from mavp.sim.metrics import compute_metrics
+from mavp.sim.scenario import Scenario
+from mavp.zenoh_config import free_tcp_port, peer_config
+
+
+class SimRunError(RuntimeError):
+    """A process of the run failed to start or the run could not be conducted."""
+
+
+def _free_udp_port() -> int:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@dataclass
+class Proc:
+    name: str
+    popen: subprocess.Popen[bytes]
+    log: Path
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def stop(self, timeout_s: float = 10.0) -> int | None:
+        if self.alive():
+            self.popen.send_signal(signal.SIGTERM)
+            try:
+                self.popen.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait(timeout=5)
+        return self.popen.returncode
+
+
+@dataclass
+class SimRun:
+    scenario: Scenario
+    out: Path
+    seed: int
+    lockstep: bool = True
+    quiet: bool = False
+    vehicle_ns: str = "mavp1"
+    procs: dict[str, Proc] = field(default_factory=dict)
+    zenoh_port: int = 0
+    mavlink_port: int = 0
+    mission_end_s: float | None = None
+
+    def say(self, text: str) -> None:
+        if not self.quiet:
+            print(f"[sim] {text}", flush=True)
+
+    # --- configs ---------------------------------------------------------------------------------
+    def _write_configs(self) -> dict[str, Path]:
+        sc = self.scenario
+        cfg_dir = self.out / "config"
+        cfg_dir.mkdir(parents=True, exist_ok=True)
+        hub = f"tcp/127.0.0.1:{self.zenoh_port}"
+        ws = {"min_m": list(sc.workspace.min_m), "max_m": list(sc.workspace.max_m)}
+        bridge = {
+            "vehicle": sc.vehicle, "vehicle_name": self.vehicle_ns,
+            "start_pos_enu_m": [sc.start_enu_m[0], sc.start_enu_m[1], 0.0],
+            "fidelity": sc.fidelity.model_dump(mode="json"),
+            "world": {"workspace": ws, "obstacles": [o.model_dump(mode="json", exclude_none=True)
+                                                     for o in sc.obstacles]},
+            "zenoh_connect": [hub], "mocap_topic": "sim", "lockstep_period_s": 1.0 / sc.rate_hz,
+        }
+        planner = dict(sc.planner)
+        planner.setdefault("workspace", {"min_enu_m": list(sc.workspace.min_m),
+                                         "max_enu_m": list(sc.workspace.max_m)})
+        planner.setdefault("dt_s", 1.0 / sc.rate_hz)
+        failsafe = {"takeoff_altitude_m": sc.start_enu_m[2], **sc.failsafe}
+        onboard = {
+            "vehicle": sc.vehicle, "namespace": self.vehicle_ns,
+            "link": f"udpin://127.0.0.1:{self.mavlink_port}", "zenoh_connect": [hub],
+            "zenoh_listen": ["tcp/127.0.0.1:0"], "rate_hz": sc.rate_hz, "planner_overrides": planner,
+            "failsafe": failsafe, "log": str(self.out / "onboard.mcap"), "lockstep": self.lockstep,
+        }
+        kind = {"static": "static", "random_walk": "person"}
+        ground = {
+            "vehicle": self.vehicle_ns, "zenoh": {"listen": [hub], "connect": []},
+            "mocap": {"kind": "sim"},
+            "obstacles": [{"name": o.name, "kind": kind.get(o.kind, "moving" if o.kind != "path" else "person"),
+                           "size_m": list(o.size_m)} for o in sc.obstacles],
+            "goal": sc.goal.model_dump(mode="json"), "log_path": str(self.out / "ground.mcap"),
+        }
+        paths = {}
+        for name, data in (("bridge", bridge), ("onboard", onboard), ("ground", ground)):
+            p = cfg_dir / f"{name}.yaml"
+            p.write_text(yaml.safe_dump(data, sort_keys=False))
+            paths[name] = p
+        return paths
+
+    def _start(self, name: str, args: list[str]) -> Proc:
+        log = self.out / f"{name}.out"
+        fh = log.open("wb")
+        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        popen = subprocess.Popen([sys.executable, "-m", "mavp.cli", *args], stdout=fh, stderr=subprocess.STDOUT,
+                                 env=env, start_new_session=True)
+        proc = Proc(name, popen, log)
+        self.procs[name] = proc
+        return proc
+
+    # --- conducting ------------------------------------------------------------------------------
+    def run(self) -> dict[str, Any]:
+        import zenoh
+
+        from groundstation.client import GroundClient
+
+        sc = self.scenario
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.zenoh_port, self.mavlink_port = free_tcp_port(), _free_udp_port()
+        cfg = self._write_configs()
+        truth_path = self.out / "truth.json"
+        wall0 = time.monotonic()
+        self._start("ground", ["ground", "--config", str(cfg["ground"]), "--no-view"])
+        time.sleep(0.5)
+        bridge_args = ["bridge", "--config", str(cfg["bridge"]), "--mavlink", f"udpout:127.0.0.1:{self.mavlink_port}",
+                       "--seed", str(self.seed), "--truth-out", str(truth_path), "--quiet",
+                       "--duration", str(sc.duration_s + sc.end.land_timeout_s + 5.0)]
+        if self.lockstep:
+            bridge_args.append("--lockstep")
+        self._start("bridge", bridge_args)
+        self._start("onboard", ["onboard", "--config", str(cfg["onboard"])])
+        outcome = "completed"
+        try:
+            with zenoh.open(peer_config(connect=[f"tcp/127.0.0.1:{self.zenoh_port}"])) as session:
+                client = GroundClient(session, self.vehicle_ns, timeout_s=5.0, source="mavp-sim")
+                client.subscribe()
+                outcome = self._conduct(client)
+        except SimRunError as exc:
+            outcome = f"aborted: {exc}"
+            self.say(outcome)
+        finally:
+            for name in ("onboard", "ground", "bridge"):
+                if name in self.procs:
+                    self.procs[name].stop()
+        truth = json.loads(truth_path.read_text()) if truth_path.exists() else {}
+        point = list(sc.goal.point_m) if sc.goal.kind == "point" else None
+        if sc.goal.kind == "waypoints":
+            point = list(sc.goal.waypoints_m[-1])
+        metrics = compute_metrics(sc.name, self.seed, self.lockstep, truth, self.out / "onboard.mcap", point,
+                                  mission_end_s=self.mission_end_s)
+        metrics["outcome"] = outcome
+        metrics["wall_time_s"] = time.monotonic() - wall0
+        metrics["exit_codes"] = {n: p.popen.returncode for n, p in self.procs.items()}
+        (self.out / "metrics.json").write_text(json.dumps(jsonable(metrics), indent=2, default=_json_default))
+        from mavp.sim.report import write_report
+
+        write_report(self.out, sc, metrics)
+        return metrics
+
+    def _check_procs(self) -> None:
+        for p in self.procs.values():
+            if not p.alive():
+                tail = p.log.read_text(errors="replace")[-1500:] if p.log.exists() else ""
+                raise SimRunError(f"{p.name} exited with {p.popen.returncode}:\n{tail}")
+
+    def _wait(self, what: str, cond: Any, timeout_wall_s: float) -> None:
+        deadline = time.monotonic() + timeout_wall_s
+        while not cond():
+            self._check_procs()
+            if time.monotonic() > deadline:
+                raise SimRunError(f"timed out waiting for {what}")
+            time.sleep(0.02)
+
+    def _conduct(self, client: Any) -> str:
+        sc = self.scenario
+        self._wait("the onboard process", lambda: "onboard" in client.peers, 120.0)
+        self.say("onboard up; taking off")
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                reply = client.send_command("takeoff", timeout_s=5.0)
+            except Exception as exc:  # NoAnswerError and transport errors: retry until the deadline
+                reply = None
+                self.say(f"take-off not answered yet: {exc}")
+            if reply is not None and reply.accepted:
+                break
+            if time.monotonic() > deadline:
+                raise SimRunError(f"take-off refused: {reply.reason if reply else 'no answer'}")
+            time.sleep(0.5)
+        state = lambda: client.state  # noqa: E731
+        self._wait("the mission start (hover)", lambda: state() is not None
+                   and state().flight_state in ("hover", "nmpc"), 300.0)
+        t_start = state().stamp_s
+        self.say(f"mission started at t = {t_start:.2f} s")
+        reached_at: float | None = None
+        goal = sc.goal.point_m if sc.goal.kind == "point" else (
+            sc.goal.waypoints_m[-1] if sc.goal.kind == "waypoints" else None)
+        wall_limit = time.monotonic() + max(600.0, 20 * sc.duration_s)
+        last_t = -1.0
+        while True:
+            self._check_procs()
+            s = state()
+            if s is not None and s.stamp_s != last_t:
+                last_t = s.stamp_s
+                if goal is not None:
+                    d = math.dist(s.pos_enu_m, goal)
+                    if d < 0.2 and reached_at is None:
+                        reached_at = s.stamp_s
+                    elif d >= 0.2:
+                        reached_at = None
+                    if reached_at is not None and s.stamp_s - reached_at >= sc.end.hold_at_goal_s:
+                        break
+                if s.stamp_s >= sc.duration_s:
+                    break
+                if s.flight_state in ("landed", "idle", "pilot") and s.stamp_s > t_start + 1.0:
+                    self.mission_end_s = s.stamp_s
+                    return f"ended early in state {s.flight_state}"
+            if time.monotonic() > wall_limit:
+                raise SimRunError("wall-clock limit reached")
+            time.sleep(0.01)
+        self.mission_end_s = state().stamp_s
+        if sc.end.land:
+            self.say("landing")
+            try:
+                client.send_command("land", timeout_s=5.0)
+            except Exception as exc:
+                self.say(f"land not answered: {exc}")
+            t_land = state().stamp_s
+
+            def landed() -> bool:
+                s = state()
+                return s is not None and (s.flight_state in ("landed", "idle")
+                                          or s.stamp_s - t_land > sc.end.land_timeout_s)
+
+            self._wait("touch-down", landed, 120.0)
+        return "completed"
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    tolist = getattr(o, "tolist", None)
+    if callable(tolist):
+        return tolist()
+    return str(o)
+
+
+def run_scenario(scenario: Scenario, out: Path, seed: int | None = None, lockstep: bool = True,
+                 quiet: bool = False) -> dict[str, Any]:
+    return SimRun(scenario, Path(out), seed if seed is not None else scenario.seed, lockstep, quiet).run()
