@@ -2,8 +2,12 @@
 
 Subcommands (each documents its options with ``--help``)::
 
+    mavp sim         fly a scenario with the whole stack (ground, bridge, onboard): metrics.json, logs, report
+    mavp onboard     the companion-computer process (estimator + NMPC + failsafes)
+    mavp ground      the ground station (mocap sources, goals, live status, logs)
+    mavp goal/arm/takeoff/hold/land   operator commands to a running onboard process
     mavp bridge      the simulated vehicle (SITL-style MAVLink autopilot + physics + emulated mocap)
-    mavp demo        the quick-start flight: bridge + client, writes a log and a report
+    mavp bridge-demo the bridge alone, flown by a pymavlink client (take-off, hover, land)
     mavp bench ...   benchmarks that print figures (planner, estimator)
 """
 
@@ -27,7 +31,7 @@ def _register() -> None:
 
     app.command("bridge", help=bridge.__doc__)(bridge)
     app.command("onboard", help=onboard.__doc__)(onboard)
-    app.command("demo", help=demo.__doc__)(demo)
+    app.command("bridge-demo", help=demo.__doc__)(demo)
     app.command("ground", help=ground.__doc__)(ground)
     app.command("sim", help=sim.__doc__)(sim)
     for fn in (goal, arm, takeoff, hold, land):
