@@ -23,7 +23,7 @@ app.add_typer(bench_app, name="bench")
 
 
 def _register() -> None:
-    from groundstation.cli import arm, goal, ground, hold, land, takeoff
+    from groundstation.cli import GOAL_CONTEXT_SETTINGS, arm, goal, ground, hold, land, resume, takeoff
     from mavp.sim.cli import sim
     from onboard.cli import onboard
     from sim_bridge.cli import bridge
@@ -34,7 +34,8 @@ def _register() -> None:
     app.command("bridge-demo", help=demo.__doc__)(demo)
     app.command("ground", help=ground.__doc__)(ground)
     app.command("sim", help=sim.__doc__)(sim)
-    for fn in (goal, arm, takeoff, hold, land):
+    app.command("goal", help=goal.__doc__, context_settings=GOAL_CONTEXT_SETTINGS)(goal)
+    for fn in (arm, takeoff, hold, resume, land):
         app.command(fn.__name__, help=fn.__doc__)(fn)
     try:
         from onboard.planner.bench import bench_planner

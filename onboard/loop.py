@@ -30,6 +30,7 @@ import numpy as np
 
 from mavp import wire
 from mavp.flightlog import FlightLog
+from mavp.mocaplog import log_mocap
 from onboard.config import OnboardConfig
 from onboard.estimation.config import load_estimator_config
 from onboard.estimation.people import PeopleTracker
@@ -158,10 +159,7 @@ class Onboard:
                 break
             n += 1
             if self.log is not None:
-                self.log.record(f"/mocap/{pose.body}", {
-                    "body": pose.body, "stamp_s": pose.stamp_s, "frame_seq": pose.frame_seq,
-                    "pos_enu_m": pose.pos_enu_m, "q_wxyz_body_to_enu": pose.q_wxyz_body_to_enu,
-                    "capture_unix_s": pose.capture_unix_s})
+                log_mocap(self.log, pose)  # as received; the format `mavp ground --replay` reads
             if pose.body in ("vehicle", "payload"):
                 self._pending.setdefault(pose.frame_seq, {})[pose.body] = pose
                 if pose.body == "vehicle":

@@ -73,6 +73,10 @@ class SimRun:
     zenoh_port: int = 0
     mavlink_port: int = 0
     mission_end_s: float | None = None
+    mocap_via_ground: bool = True           # False: the bridge feeds the onboard side directly (tests)
+    extra_mavlink: tuple[str, ...] = ()     # more bridge links, e.g. a second ground station (tests)
+    truth_path: Path | None = None
+    wall0: float = 0.0
 
     def say(self, text: str) -> None:
         if not self.quiet:
@@ -91,7 +95,8 @@ class SimRun:
             "fidelity": sc.fidelity.model_dump(mode="json"),
             "world": {"workspace": ws, "obstacles": [o.model_dump(mode="json", exclude_none=True)
                                                      for o in sc.obstacles]},
-            "zenoh_connect": [hub], "mocap_topic": "sim", "lockstep_period_s": 1.0 / sc.rate_hz,
+            "zenoh_connect": [hub], "mocap_topic": "sim" if self.mocap_via_ground else "vehicle",
+            "lockstep_period_s": 1.0 / sc.rate_hz,
         }
         planner = dict(sc.planner)
         planner.setdefault("workspace", {"min_enu_m": list(sc.workspace.min_m),
@@ -107,7 +112,7 @@ class SimRun:
         kind = {"static": "static", "random_walk": "person"}
         ground = {
             "vehicle": self.vehicle_ns, "zenoh": {"listen": [hub], "connect": []},
-            "mocap": {"kind": "sim"},
+            "mocap": {"kind": "sim" if self.mocap_via_ground else "mock"},
             "obstacles": [{"name": o.name, "kind": kind.get(o.kind, "moving" if o.kind != "path" else "person"),
                            "size_m": list(o.size_m)} for o in sc.obstacles],
             "goal": sc.goal.model_dump(mode="json"), "log_path": str(self.out / "ground.mcap"),
@@ -130,29 +135,43 @@ class SimRun:
         return proc
 
     # --- conducting ------------------------------------------------------------------------------
+    def start(self) -> None:
+        """Start ground, bridge and onboard (in that order) on fresh loopback ports."""
+        sc = self.scenario
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.zenoh_port, self.mavlink_port = free_tcp_port(), _free_udp_port()
+        cfg = self._write_configs()
+        self.truth_path = self.out / "truth.json"
+        self.wall0 = time.monotonic()
+        self._start("ground", ["ground", "--config", str(cfg["ground"]), "--no-view"])
+        time.sleep(0.5)
+        bridge_args = ["bridge", "--config", str(cfg["bridge"]), "--mavlink", f"udpout:127.0.0.1:{self.mavlink_port}",
+                       "--seed", str(self.seed), "--truth-out", str(self.truth_path), "--quiet",
+                       "--duration", str(sc.duration_s + sc.end.land_timeout_s + 5.0)]
+        for uri in self.extra_mavlink:
+            bridge_args += ["--mavlink", uri]
+        if self.lockstep:
+            bridge_args.append("--lockstep")
+        self._start("bridge", bridge_args)
+        self._start("onboard", ["onboard", "--config", str(cfg["onboard"])])
+
+    def stop(self) -> None:
+        for name in ("onboard", "ground", "bridge"):
+            if name in self.procs:
+                self.procs[name].stop()
+
+    def hub(self) -> str:
+        return f"tcp/127.0.0.1:{self.zenoh_port}"
+
     def run(self) -> dict[str, Any]:
         import zenoh
 
         from groundstation.client import GroundClient
 
-        sc = self.scenario
-        self.out.mkdir(parents=True, exist_ok=True)
-        self.zenoh_port, self.mavlink_port = free_tcp_port(), _free_udp_port()
-        cfg = self._write_configs()
-        truth_path = self.out / "truth.json"
-        wall0 = time.monotonic()
-        self._start("ground", ["ground", "--config", str(cfg["ground"]), "--no-view"])
-        time.sleep(0.5)
-        bridge_args = ["bridge", "--config", str(cfg["bridge"]), "--mavlink", f"udpout:127.0.0.1:{self.mavlink_port}",
-                       "--seed", str(self.seed), "--truth-out", str(truth_path), "--quiet",
-                       "--duration", str(sc.duration_s + sc.end.land_timeout_s + 5.0)]
-        if self.lockstep:
-            bridge_args.append("--lockstep")
-        self._start("bridge", bridge_args)
-        self._start("onboard", ["onboard", "--config", str(cfg["onboard"])])
+        self.start()
         outcome = "completed"
         try:
-            with zenoh.open(peer_config(connect=[f"tcp/127.0.0.1:{self.zenoh_port}"])) as session:
+            with zenoh.open(peer_config(connect=[self.hub()])) as session:
                 client = GroundClient(session, self.vehicle_ns, timeout_s=5.0, source="mavp-sim")
                 client.subscribe()
                 outcome = self._conduct(client)
@@ -160,9 +179,14 @@ class SimRun:
             outcome = f"aborted: {exc}"
             self.say(outcome)
         finally:
-            for name in ("onboard", "ground", "bridge"):
-                if name in self.procs:
-                    self.procs[name].stop()
+            self.stop()
+        return self.finish(outcome)
+
+    def finish(self, outcome: str) -> dict[str, Any]:
+        """Compute and write metrics.json and report.md from the truth and the onboard log."""
+        sc = self.scenario
+        truth_path = self.truth_path or self.out / "truth.json"
+        wall0 = self.wall0
         truth = json.loads(truth_path.read_text()) if truth_path.exists() else {}
         point = list(sc.goal.point_m) if sc.goal.kind == "point" else None
         if sc.goal.kind == "waypoints":
@@ -192,8 +216,8 @@ class SimRun:
                 raise SimRunError(f"timed out waiting for {what}")
             time.sleep(0.02)
 
-    def _conduct(self, client: Any) -> str:
-        sc = self.scenario
+    def take_off(self, client: Any) -> float:
+        """Wait for the onboard process, command the take-off, wait for the hover; the mission start time."""
         self._wait("the onboard process", lambda: "onboard" in client.peers, 120.0)
         self.say("onboard up; taking off")
         deadline = time.monotonic() + 30
@@ -208,11 +232,16 @@ class SimRun:
             if time.monotonic() > deadline:
                 raise SimRunError(f"take-off refused: {reply.reason if reply else 'no answer'}")
             time.sleep(0.5)
-        state = lambda: client.state  # noqa: E731
-        self._wait("the mission start (hover)", lambda: state() is not None
-                   and state().flight_state in ("hover", "nmpc"), 300.0)
-        t_start = state().stamp_s
+        self._wait("the mission start (hover)", lambda: client.state is not None
+                   and client.state.flight_state in ("hover", "nmpc"), 300.0)
+        t_start = float(client.state.stamp_s)
         self.say(f"mission started at t = {t_start:.2f} s")
+        return t_start
+
+    def _conduct(self, client: Any) -> str:
+        sc = self.scenario
+        t_start = self.take_off(client)
+        state = lambda: client.state  # noqa: E731
         reached_at: float | None = None
         goal = sc.goal.point_m if sc.goal.kind == "point" else (
             sc.goal.waypoints_m[-1] if sc.goal.kind == "waypoints" else None)
