@@ -52,9 +52,10 @@ from typing import Any
 import numpy as np
 
 from mavp import frames
-from mavp.wire import mocap_key, sim_mocap_key
+from mavp.wire import alive_key, mocap_key, sim_mocap_key
 from onboard.model import hover_state, load_vehicle
-from sim_bridge.autopilot import Autopilot, Truth
+from onboard.model.layout import SWING, SWING_RATE
+from sim_bridge.autopilot import Autopilot, GuidedSub, Truth
 from sim_bridge.clearance import GroundTruthRecorder
 from sim_bridge.config import BridgeConfig
 from sim_bridge.mavlink_server import MavlinkServer, Origin, Snapshot, StepRequest
@@ -120,6 +121,8 @@ class Bridge:
                                                  connect=list(config.zenoh_connect)))
             key_fn = sim_mocap_key if config.mocap_topic == "sim" else mocap_key
             self.publisher = MocapPublisher(self._zenoh, config.vehicle_name, key_fn=key_fn)
+            # so the ground station and tests see the simulator appear and vanish
+            self._alive_token: Any = self._zenoh.liveliness().declare_token(alive_key(config.vehicle_name, "bridge"))
         self.steps = 0
         self.overruns = 0
         self.lockstep_periods = 0
@@ -129,6 +132,7 @@ class Bridge:
         self._rates = np.zeros(3)
         self._last_mode = self.autopilot.mode
         self._last_armed = self.autopilot.armed
+        self.mission_start_s: float | None = None  # first step under attitude control (BridgeConfig)
         self.autopilot.update(self._truth(), config.sim_dt_s)  # let it see where it stands
         self.plant.motors_on = self.autopilot.armed
 
@@ -157,8 +161,11 @@ class Bridge:
         u = ap.update(self._truth(), dt)
         p.motors_on = ap.armed
         p.yaw_rad = frames.yaw_ned_to_enu(ap.yaw_ned_rad)
+        if self.mission_start_s is None and self._attitude_flight():
+            self._start_mission()
         p.step(u, dt)
-        self.world.step(dt)
+        if self.mission_start_s is not None or not self.config.world_starts_with_mission:
+            self.world.step(dt)
         t = p.t_s
         self.recorder.record(t, p, self.world)
         self.mocap.capture(t, p, self.world)
@@ -178,8 +185,24 @@ class Bridge:
             self.trajectory.append({
                 "t_s": round(t, 6), "pos_enu_m": p.pos_enu_m.tolist(),
                 "vel_enu_m_s": p.vel_enu_m_s.tolist(), "payload_pos_enu_m": p.payload_pos_enu_m.tolist(),
-                "u": u.tolist(), "mode": ap.mode.name, "armed": ap.armed})
+                "u": u.tolist(), "mode": ap.mode.name, "armed": ap.armed,
+                "obstacles": {o.name: o.center_enu_m.tolist() for o in self.world.obstacles}})
         self._note_state_changes()
+
+    def _attitude_flight(self) -> bool:
+        ap = self.autopilot
+        return bool(ap.armed and ap.in_guided and ap.guided_submode is GuidedSub.ANGLE
+                    and not self.plant.on_ground)
+
+    def _start_mission(self) -> None:
+        """The mission starts (BridgeConfig): the world clock starts and the payload gets its initial swing."""
+        self.mission_start_s = self.plant.t_s
+        swing = self.config.initial_swing_rad
+        if swing is not None:
+            x = self.plant.x
+            x[SWING], x[SWING_RATE] = swing, (0.0, 0.0)
+            self.plant.x = x
+        self.log(f"mission start (attitude control); initial swing {swing}")
 
     def _note_state_changes(self) -> None:
         ap = self.autopilot
@@ -277,6 +300,7 @@ class Bridge:
         p = self.plant
         return _finite_or_none({
             "sim_time_s": p.t_s,
+            "mission_start_s": self.mission_start_s,
             "clock": "lockstep" if self.lockstep else "realtime",
             "speed": self.speed,
             "physics_steps": self.steps,
@@ -301,6 +325,7 @@ class Bridge:
         if self.publisher is not None:
             self.publisher.close()
         if self._zenoh is not None:
+            self._alive_token.undeclare()
             self._zenoh.close()
             self._zenoh = None
         self.server.close()

@@ -25,7 +25,7 @@ import yaml
 
 from mavp.flightlog import jsonable
 from mavp.sim.metrics import compute_metrics
-from mavp.sim.scenario import Scenario
+from mavp.sim.scenario import ResolvedScenario, Scenario, resolve_scenario
 from mavp.zenoh_config import free_tcp_port, peer_config
 
 
@@ -77,6 +77,7 @@ class SimRun:
     extra_mavlink: tuple[str, ...] = ()     # more bridge links, e.g. a second ground station (tests)
     truth_path: Path | None = None
     wall0: float = 0.0
+    resolved: ResolvedScenario | None = None  # the seeded draws (random movers, initial swing); set by start()
 
     def say(self, text: str) -> None:
         if not self.quiet:
@@ -95,8 +96,11 @@ class SimRun:
             "fidelity": sc.fidelity.model_dump(mode="json"),
             "world": {"workspace": ws, "obstacles": [o.model_dump(mode="json", exclude_none=True)
                                                      for o in sc.obstacles]},
-            "zenoh_connect": [hub], "mocap_topic": "sim" if self.mocap_via_ground else "vehicle",
+            "zenoh_connect": [hub], "zenoh_listen": ["tcp/127.0.0.1:0"], "mocap_topic": "sim" if self.mocap_via_ground else "vehicle",
             "lockstep_period_s": 1.0 / sc.rate_hz,
+            "initial_swing_rad": list(self.resolved.initial_swing_rad)
+            if self.resolved is not None and self.resolved.initial_swing_rad is not None else None,
+            "world_starts_with_mission": sc.obstacles_start_with_mission,
         }
         planner = dict(sc.planner)
         planner.setdefault("workspace", {"min_enu_m": list(sc.workspace.min_m),
@@ -137,6 +141,9 @@ class SimRun:
     # --- conducting ------------------------------------------------------------------------------
     def start(self) -> None:
         """Start ground, bridge and onboard (in that order) on fresh loopback ports."""
+        if self.resolved is None:  # draw the seeded random parts once; the run flies the resolved scenario
+            self.resolved = resolve_scenario(self.scenario, self.seed)
+            self.scenario = self.resolved.scenario
         sc = self.scenario
         self.out.mkdir(parents=True, exist_ok=True)
         self.zenoh_port, self.mavlink_port = free_tcp_port(), _free_udp_port()
@@ -171,7 +178,7 @@ class SimRun:
         self.start()
         outcome = "completed"
         try:
-            with zenoh.open(peer_config(connect=[self.hub()])) as session:
+            with zenoh.open(peer_config(listen=["tcp/127.0.0.1:0"], connect=[self.hub()])) as session:
                 client = GroundClient(session, self.vehicle_ns, timeout_s=5.0, source="mavp-sim")
                 client.subscribe()
                 outcome = self._conduct(client)
@@ -196,6 +203,9 @@ class SimRun:
         metrics["outcome"] = outcome
         metrics["wall_time_s"] = time.monotonic() - wall0
         metrics["exit_codes"] = {n: p.popen.returncode for n, p in self.procs.items()}
+        metrics["bridge_mission_start_s"] = truth.get("mission_start_s")  # first attitude-controlled step
+        if self.resolved is not None:
+            metrics["resolved"] = self.resolved.summary()
         (self.out / "metrics.json").write_text(json.dumps(jsonable(metrics), indent=2, default=_json_default))
         from mavp.sim.report import write_report
 
