@@ -37,6 +37,9 @@ def _register() -> None:
     app.command("goal", help=goal.__doc__, context_settings=GOAL_CONTEXT_SETTINGS)(goal)
     for fn in (arm, takeoff, hold, resume, land):
         app.command(fn.__name__, help=fn.__doc__)(fn)
+    from mavp.sim.bench import bench_stack
+
+    bench_app.command("stack", help=bench_stack.__doc__)(bench_stack)
     try:
         from onboard.planner.bench import bench_planner
     except ImportError:  # pragma: no cover - planner package not installed yet

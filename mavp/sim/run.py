@@ -96,7 +96,8 @@ class SimRun:
             "fidelity": sc.fidelity.model_dump(mode="json"),
             "world": {"workspace": ws, "obstacles": [o.model_dump(mode="json", exclude_none=True)
                                                      for o in sc.obstacles]},
-            "zenoh_connect": [hub], "zenoh_listen": ["tcp/127.0.0.1:0"], "mocap_topic": "sim" if self.mocap_via_ground else "vehicle",
+            "zenoh_connect": [hub], "zenoh_listen": ["tcp/127.0.0.1:0"],
+            "mocap_topic": "sim" if self.mocap_via_ground else "vehicle",
             "lockstep_period_s": 1.0 / sc.rate_hz,
             "initial_swing_rad": list(self.resolved.initial_swing_rad)
             if self.resolved is not None and self.resolved.initial_swing_rad is not None else None,
