@@ -1,0 +1,49 @@
+# Default NMPC planner (Potdar 2018, article III; numbers from Table II/III and Section V unless noted).
+# Schema: onboard/planner/config.py (PlannerConfig); unknown keys are refused with the legal ones listed.
+horizon: 18                 # N stages (article V-A1 chose 18)
+dt_s: 0.05                  # stage length = control period [s] (Section V)
+nav_min_distance_m: 0.5     # floor of |p_goal - p_start| in eq 28's normaliser (ours: start = goal is legal)
+weights:                    # Table III
+  navigation: 1.0           # w_nav, terminal only (eq 28)
+  inputs: 0.01              # w_in (eq 32)
+  potential_field: 1.2      # w_pf (eq 29)
+  swing: 0.001              # w_swing (eq 33); 1.0 is the "minimal swing" baseline of Table IV
+  steering: 0.05            # w_steer (eq 31), used only when steering.enabled
+  slack: 1.0e4              # Table III (Table 10-1 says 1e5; SEED-NOTES erratum 6)
+  navigation_stage: 0.0     # eq 28 as a stage cost too: off in the thesis' NMPC (pre-generated baseline uses it)
+limits:
+  tilt_max_deg: 15.0        # |pitch|, |roll| commands (Table II); 20 for the window pass (VI-A)
+  climb_rate_max_m_s: 1.0   # |climb-rate command| (Table II)
+  swing_angle_max_deg: 60.0 # not in the thesis: generous, catches a diverging plan only
+  swing_rate_max_rad_s: 8.0 # not in the thesis: likewise
+  speed_max_m_s: 4.0        # not in the thesis: per axis; terminal speed at 15 deg tilt is 4.8 m/s
+workspace:                  # Section IV-B: 6.0 x 3.0 x 2.6 m, origin at the floor centre, ENU [m]
+  min_enu_m: [-3.0, -1.5, 0.0]
+  max_enu_m: [3.0, 1.5, 2.6]
+obstacles:
+  slots: 8                  # fixed slot count: the problem never changes shape (V-A2 used up to 8)
+  detection_range_m: 3.5    # Table II
+  buffer_m: 0.2             # beta_o (> quadrotor radius 0.15 m, payload 0.089 m; vehicles/bebop2.yaml)
+  expanded_buffer_m: 1.0    # beta_e of the potential field ellipsoid S_e
+  cable_buffer_m: 0.0       # the cable has negligible cross-section (II-D.3)
+steering:
+  enabled: false            # used only in V-A1; n_d = 8 there
+  directions: 8
+  range_m: 3.5
+  speed_eps_m_s: 0.1        # smoothing of the velocity heading at v = 0 (ours)
+solver:
+  method: rti               # Gauss-Newton RTI on a structured QP (HPIPM); "ipopt" is the reference
+  max_iterations: 1         # SQP iterations per control period (1: real-time iteration)
+  tolerance: 1.0e-6
+  time_budget_s: null       # per-solve budget [s]; null: none
+  qp_mode: speed             # HPIPM mode; measured fastest here (see docs in onboard/planner/bench.py)
+  qp_retry_mode: robust     # a failed QP is retried once in this mode before the solve counts as failed
+  qp_mu0: 1.0e4             # initial barrier ~ the slack price: 7 IPM iterations instead of 17
+  qp_tolerance: 1.0e-6
+  qp_max_iterations: 50
+  qp_inf: 1.0e4             # moderate "infinite" bound (HPIPM stalls on 1e9-sized ones)
+  regularisation: 1.0e-6
+  compile: true             # gcc -O3 the linearisation (~5 s once), cached under $MAVP_CACHE_DIR or ~/.cache/mavp
+  ipopt_max_iterations: 300
+  ipopt_print_level: 0
+  ipopt_linear_solver: mumps

@@ -1,0 +1,133 @@
+"""Planner configuration (``configs/planner/*.yaml``): the NMPC problem's numbers and the solver's options.
+
+Every field carries its unit in its name and cites where its default comes from (article III, Table III,
+Section IV, SEED-NOTES). Unknown keys are refused with the legal keys listed (:class:`mavp.schema.StrictModel`),
+so a misspelled weight never silently falls back to its default.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from mavp.schema import CONFIG_DIR, StrictModel, load_yaml
+
+PLANNER_DIR = CONFIG_DIR / "planner"
+DEFAULT_PLANNER = "default"
+
+
+class Weights(StrictModel):
+    """Cost weights of eq 40-41 (Table III). The slack weight follows Table III (1e4; Table 10-1 says 1e5,
+    SEED-NOTES erratum 6: either is 'very large', 1e4 keeps the QP better scaled)."""
+
+    navigation: float = Field(default=1.0, ge=0, description="w_nav, terminal normalised distance, eq 28")
+    inputs: float = Field(default=0.01, ge=0, description="w_in, eq 32")
+    potential_field: float = Field(default=1.2, ge=0, description="w_pf, eq 29")
+    swing: float = Field(default=0.001, ge=0, description="w_swing, eq 33")
+    steering: float = Field(default=0.05, ge=0, description="w_steer, eq 31 (used only if steering on)")
+    slack: float = Field(default=1.0e4, gt=0, description="w_slack, linear (exact) penalty on slacks")
+    navigation_stage: float = Field(
+        default=0.0, ge=0, description="eq 28 also as a stage cost (not the thesis' NMPC; 0 = off). The "
+        "pre-generated baseline uses it so a long-horizon plan arrives early instead of at t = N dt")
+
+
+class Limits(StrictModel):
+    """State and input bounds (eq 35-36). Inputs: Table II; state bounds are not given by the thesis,
+    chosen here generously so they only catch a diverging plan."""
+
+    tilt_max_deg: float = Field(default=15.0, gt=0, le=35, description="|pitch|, |roll| commands; 20 agile")
+    climb_rate_max_m_s: float = Field(default=1.0, gt=0, description="|climb-rate command|")
+    swing_angle_max_deg: float = Field(default=60.0, gt=0, lt=89, description="|theta_l|, |phi_l|")
+    swing_rate_max_rad_s: float = Field(default=8.0, gt=0, description="|theta_l_dot|, |phi_l_dot|")
+    speed_max_m_s: float = Field(default=4.0, gt=0, description="|vx|, |vy|, |vz| of the quadrotor")
+
+
+class Workspace(StrictModel):
+    """Cuboid workspace of eq 38-39 in ENU [m] (thesis: 6.0 x 3.0 x 2.6 m, origin at floor centre)."""
+
+    min_enu_m: tuple[float, float, float] = (-3.0, -1.5, 0.0)
+    max_enu_m: tuple[float, float, float] = (3.0, 1.5, 2.6)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Workspace:
+        if any(lo >= hi for lo, hi in zip(self.min_enu_m, self.max_enu_m, strict=True)):
+            raise ValueError(f"workspace min {self.min_enu_m} must be below max {self.max_enu_m}")
+        return self
+
+
+class Obstacles(StrictModel):
+    """Obstacle handling (article II-C, III-C.5). Slots are fixed so the problem never changes shape."""
+
+    slots: int = Field(default=8, ge=1, le=32, description="obstacle slots in the compiled problem")
+    detection_range_m: float = Field(default=3.5, gt=0, description="obstacles farther are dropped")
+    buffer_m: float = Field(default=0.2, ge=0, description="beta_o of S_o (> body radius r_c)")
+    expanded_buffer_m: float = Field(default=1.0, ge=0, description="beta_e of S_e (>> beta_o)")
+    cable_buffer_m: float = Field(default=0.0, ge=0, description="buffer of the cable's S_o (thesis: 0)")
+
+
+class Steering(StrictModel):
+    """Goal-directed assistive steering (eq 30-31); off by default as in all thesis studies after V-A1."""
+
+    enabled: bool = False
+    directions: int = Field(default=8, ge=3, le=72, description="n_d candidate directions")
+    range_m: float = Field(default=3.5, gt=0, description="free-direction look-ahead range")
+    speed_eps_m_s: float = Field(default=0.1, gt=0, description="smoothing of the heading at v = 0")
+
+
+class SolverMethod(StrEnum):
+    RTI = "rti"        # Gauss-Newton real-time iteration, structured QP (HPIPM)
+    IPOPT = "ipopt"    # fully converged interior point on the multiple-shooting NLP (the reference)
+
+
+class Solver(StrictModel):
+    """How the problem is transcribed and solved (kept apart from the problem itself)."""
+
+    method: SolverMethod = SolverMethod.RTI
+    max_iterations: int = Field(default=1, ge=1, description="SQP iterations per solve (1: RTI)")
+    tolerance: float = Field(default=1e-6, gt=0, description="step/KKT tolerance for 'converged'")
+    time_budget_s: float | None = Field(default=None, gt=0, description="default per-solve budget")
+    qp_mode: Literal["speed_abs", "speed", "balance", "robust"] = "speed"
+    qp_retry_mode: Literal["speed_abs", "speed", "balance", "robust", "none"] = Field(
+        default="robust", description="HPIPM mode of a second attempt when the first QP fails")
+    qp_mu0: float = Field(default=1.0e4, gt=0, description="HPIPM initial barrier (~ slack weight)")
+    qp_tolerance: float = Field(default=1e-6, gt=0, description="HPIPM residual tolerances")
+    qp_max_iterations: int = Field(default=50, ge=1)
+    qp_inf: float = Field(default=1.0e4, gt=0, description="'infinite' QP bound (moderate for HPIPM)")
+    regularisation: float = Field(default=1e-6, ge=0, description="added to the GN Hessian diagonal")
+    compile: bool = Field(default=True, description="gcc -O3 compile the linearisation, cached on disk")
+    ipopt_max_iterations: int = Field(default=300, ge=1)
+    ipopt_print_level: int = Field(default=0, ge=0, le=12)
+    ipopt_linear_solver: str = "mumps"
+
+
+class PlannerConfig(StrictModel):
+    """The planner: horizon, time step, weights, bounds, obstacle handling, steering and solver."""
+
+    horizon: int = Field(default=18, ge=2, le=400, description="N stages (article V-A1 chose 18)")
+    dt_s: float = Field(default=0.05, gt=0, description="stage length, also the control period")
+    nav_min_distance_m: float = Field(
+        default=0.5, gt=0, description="floor of |p_goal - p_start| in eq 28's normaliser (start = goal)")
+    weights: Weights = Weights()
+    limits: Limits = Limits()
+    workspace: Workspace = Workspace()
+    obstacles: Obstacles = Obstacles()
+    steering: Steering = Steering()
+    solver: Solver = Solver()
+
+    def replace(self, **changes: object) -> PlannerConfig:
+        """A validated copy with top-level fields replaced (nested ones as dicts or models)."""
+        data = self.model_dump()
+        for k, v in changes.items():
+            data[k] = v.model_dump() if isinstance(v, StrictModel) else v
+        return PlannerConfig.model_validate(data)
+
+
+def load_planner_config(name_or_path: str | Path = DEFAULT_PLANNER) -> PlannerConfig:
+    """Load ``configs/planner/NAME.yaml`` or a path; raises :class:`mavp.schema.ConfigError`."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = PLANNER_DIR / f"{name_or_path}.yaml"
+    return load_yaml(PlannerConfig, path)

@@ -1,0 +1,203 @@
+"""The receding-horizon planner (article III-A.1): one solve per control period, never garbage.
+
+Every :meth:`Planner.solve`
+
+1. builds the stage parameters (goal, normaliser, predicted obstacles in range, steering direction);
+2. warm-starts the method from the time-shifted previous solution (primal and, for IPOPT, dual);
+3. runs the method within the time budget;
+4. turns its inputs into the returned plan by a rollout through the planner's model F, so the plan's
+   states obey the dynamics exactly, and prices the slack that plan needs (planning violation);
+5. on failure returns the shifted previous plan (or, with none, a hold rollout), flagged, and counts
+   consecutive failures for the safety logic. When a method ran out of time the better (by objective)
+   of its iterate and the shifted previous plan is returned.
+
+The physical violation (article III-A.2) is judged on the measured state x_0: it breaches a collision
+or workspace constraint (its slack s_0 > 0) or a state bound.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from onboard.model.layout import NU, NX, POS
+from onboard.model.params import VehicleParams
+from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
+from onboard.planner.config import PlannerConfig, SolverMethod
+from onboard.planner.nlp import IpoptMethod
+from onboard.planner.problem import NS, PlannerProblem, StageParameters
+from onboard.planner.rti import RtiMethod
+from onboard.planner.types import SLACK_TOL, ObstacleEstimate, PlanResult, PlanStatus, Setpoint, Vec3
+
+
+@dataclass(frozen=True)
+class _Assessed:
+    X: np.ndarray        # (16, N+1) rollout
+    S: np.ndarray        # (3, N+1) least slacks, column 0 for the measured state
+    J: float             # objective with the slack term
+    defect: float        # the method iterate's largest dynamics defect
+    PL: np.ndarray       # (3, N+1) payload positions
+
+
+class PlannerInputError(ValueError):
+    """The state, goal or start handed to the planner is malformed (wrong size, NaN/inf)."""
+
+
+def make_method(problem: PlannerProblem, method: SolverMethod | str | None = None,
+                progress: bool = True) -> PlanningMethod:
+    """The solving method for a problem: the config's, or the one named."""
+    m = SolverMethod(method) if method is not None else problem.config.solver.method
+    if m is SolverMethod.RTI:
+        return RtiMethod(problem, progress=progress)
+    return IpoptMethod(problem)
+
+
+def _vec(v: Sequence[float] | np.ndarray, n: int, what: str) -> np.ndarray:
+    a = np.asarray(v, float).ravel()
+    if a.size != n or not np.all(np.isfinite(a)):
+        raise PlannerInputError(f"{what} must be {n} finite numbers, got {a}")
+    return a
+
+
+class Planner:
+    """NMPC planner on the one model: ``Planner(config, vehicle).solve(x0, goal, obstacles)``."""
+
+    def __init__(self, config: PlannerConfig, vehicle: VehicleParams,
+                 method: SolverMethod | str | None = None, progress: bool = True) -> None:
+        self.config = config
+        self.vehicle = vehicle
+        self.problem = PlannerProblem(config, vehicle)
+        self.method = make_method(self.problem, method, progress)
+        self._prev: Iterate | None = None
+        self._prev_U: np.ndarray | None = None
+        self._failures = 0
+        self._goal: np.ndarray | None = None
+        self._start: np.ndarray | None = None
+        self._seed: Iterate | None = None
+
+    def seed(self, plan: PlanResult) -> None:
+        """Warm-start the next solve from ``plan`` as it is (not shifted): for solving the same state
+        again, e.g. a reference solve from another method's plan."""
+        N = self.problem.N
+        self._seed = Iterate(X=np.array(plan.x_traj.T), U=np.array(plan.u_traj.T),
+                             S=np.zeros((NS, N + 1)))
+
+    def reset(self) -> None:
+        """Forget the warm start, the remembered start and the failure count (e.g. after a mode change)."""
+        self._prev, self._prev_U, self._failures, self._goal, self._start = None, None, 0, None, None
+        self._seed = None
+
+    @property
+    def consecutive_failures(self) -> int:
+        return self._failures
+
+    # --- one solve -------------------------------------------------------------------------------
+    def solve(self, x0: np.ndarray, goal_enu_m: Vec3, obstacles: Sequence[ObstacleEstimate] = (),
+              start_enu_m: Vec3 | None = None, t_budget_s: float | None = None,
+              weights: dict[str, float] | None = None) -> PlanResult:
+        """Plan from the measured state x0 (16,) to ``goal_enu_m`` among ``obstacles``.
+
+        ``start_enu_m`` is eq 28's p_start; by default the position at the first solve for this goal.
+        ``t_budget_s`` overrides the config's budget; ``weights`` overrides some of its cost weights.
+        """
+        t0 = time.perf_counter()
+        pr = self.problem
+        x0 = _vec(x0, NX, "state x0")
+        goal = _vec(goal_enu_m, 3, "goal_enu_m")
+        if start_enu_m is not None:
+            start = _vec(start_enu_m, 3, "start_enu_m")
+        else:
+            if self._goal is None or not np.allclose(self._goal, goal) or self._start is None:
+                self._start = x0[POS].copy()
+            start = self._start
+        self._goal = goal
+        sp = pr.parameters(x0, goal, start, obstacles, weights)
+        budget = t_budget_s if t_budget_s is not None else self.config.solver.time_budget_s
+        guess = self._guess(x0)
+        try:
+            raw = self.method.solve(x0, sp.P, guess, budget)
+        except RuntimeError as exc:  # a solver plugin error: a failed solve, not a crash of the loop
+            raw = RawOutcome(iterate=guess, ok=False, converged=False, out_of_time=False, iterations=0,
+                             message=f"{self.method.name} raised: {exc}")
+        return self._result(x0, sp, raw, guess, budget, t0)
+
+    def _guess(self, x0: np.ndarray) -> Iterate:
+        N = self.problem.N
+        if self._seed is not None:
+            g, self._seed = self._seed, None
+            X = g.X.copy()
+            X[:, 0] = x0
+            return Iterate(X=X, U=g.U, S=g.S)
+        if self._prev is not None:
+            g = self._prev.shifted()
+            X = g.X.copy()
+            X[:, 0] = x0
+            return Iterate(X=X, U=g.U, S=g.S, lam_g=g.lam_g, lam_x=g.lam_x)
+        U = np.zeros((NU, N))
+        return Iterate(X=self._assess(x0, U, None, None).X, U=U, S=np.zeros((NS, N + 1)))
+
+    def _assess(self, x0: np.ndarray, U: np.ndarray, X_it: np.ndarray | None,
+                sp: StageParameters | None) -> _Assessed:
+        """The plan made of U: rollout, slack it needs (column 0: the measured state), objective."""
+        pr = self.problem
+        P = sp.P if sp is not None else np.zeros((pr.np, pr.N + 1))
+        X, G, J0, defect, PL = pr.assess(x0, U, X_it if X_it is not None else np.zeros((NX, pr.N + 1)),
+                                         P, pr.pv)
+        S = pr.slack_from_g(np.asarray(G, float))
+        w_slack = float(P[pr.layout.w_slack, 0])
+        J = float(J0) + w_slack * float(S[:, 1:].sum())
+        return _Assessed(np.asarray(X, float), S, J, float(defect) if X_it is not None else 0.0,
+                         np.asarray(PL, float))
+
+    def _result(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, guess: Iterate,
+                budget: float | None, t0: float) -> PlanResult:
+        pr = self.problem
+        status: PlanStatus
+        if raw.ok:
+            U = raw.iterate.U
+            a = self._assess(x0, U, raw.iterate.X, sp)
+            elapsed = time.perf_counter() - t0
+            over = budget is not None and elapsed > budget
+            status = PlanStatus.CONVERGED if raw.converged else PlanStatus.ITERATE
+            if raw.out_of_time or over:
+                status = PlanStatus.TIME_BUDGET
+            if raw.out_of_time and self._prev_U is not None:  # best feasible: iterate or shifted previous
+                Up = self._shift_u(self._prev_U)
+                ap = self._assess(x0, Up, None, sp)
+                if ap.J < a.J:
+                    a, U = ap, Up
+            self._prev = raw.iterate
+            self._failures = 0
+        else:
+            self._failures += 1
+            if self._prev_U is not None:
+                U = self._shift_u(self._prev_U)
+                status = PlanStatus.FALLBACK
+                self._prev = guess
+            else:
+                U = np.zeros((NU, pr.N))
+                status = PlanStatus.NO_PLAN
+                self._prev = None
+            a = self._assess(x0, U, None, sp)
+        self._prev_U = U
+        s0 = a.S[:, 0]
+        physical = bool(np.max(s0) > SLACK_TOL or pr.state_bound_violation(x0) > 1e-9)
+        return PlanResult(
+            u0=Setpoint.from_array(U[:, 0]), x_traj=_ro(a.X.T), u_traj=_ro(U.T), payload_traj=_ro(a.PL.T),
+            slack_traj=_ro(a.S.T), status=status, iterations=raw.iterations,
+            solve_time_s=time.perf_counter() - t0, max_slack=float(np.max(a.S[:, 1:])),
+            physical_violation=physical, consecutive_failures=self._failures, cost=a.J,
+            max_defect=a.defect, obstacles_used=sp.used, obstacles_dropped=sp.dropped, message=raw.message)
+
+    @staticmethod
+    def _shift_u(U: np.ndarray) -> np.ndarray:
+        return np.concatenate([U[:, 1:], U[:, -1:]], axis=1)
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, float)
+    a.setflags(write=False)
+    return a

@@ -1,0 +1,302 @@
+"""The planning problem of article III as data: costs as residuals, constraints, bounds, horizon.
+
+How it is transcribed and solved lives elsewhere (:mod:`onboard.planner.nlp`, :mod:`onboard.planner.rti`);
+both use the functions built here, so the two solvers see one problem.
+
+Stages k = 0..N with x_0 the measured state. The objective (eq 26, 40-41) is a sum of squared
+residuals plus a linear (exact) slack penalty::
+
+    J = sum_{k<N} |r_s(x_k, u_k)|^2 + |r_t(x_N)|^2 + w_slack sum_{k=1..N} 1^T s_k
+
+    r_s = [ sqrt(w_in) u                                         eq 32
+            sqrt(w_swing) [theta_l, phi_l]                       eq 33
+            sqrt(w_pf a_j) min(0, d_o(p_b, S_e,j))  b in {quadrotor, payload, cable CPA}, per slot j   eq 29
+            sqrt(w_steer) (v_xy / sqrt(|v_xy|^2 + eps^2) - e*)                                          eq 31
+            sqrt(w_nav,stage / max(|p_goal - p_start|, d_min)^2) (p_q - p_goal) ]   (0 in the thesis' NMPC)
+    r_t = [ sqrt(w_nav / max(|p_goal - p_start|, d_min)^2) (p_q - p_goal)   eq 28 (terminal only)
+            swing, potential field and steering residuals as in r_s ]
+
+min(0, d)^2 is eq 29's "d^2 inside S_e, else 0". Steering (eq 31) penalises the squared heading error
+|angle(v_xy) - gamma*|^2; the residual above has |r|^2 = 2 - 2 cos(angle error) (= error^2 to fourth
+order) and stays smooth at v = 0 and at +-pi, which keeps the Gauss-Newton Hessian well defined.
+Eq 41 lists w_in c_in in the terminal cost too; there is no u_N, so it is left out.
+
+Constraints for k = 1..N (x_0 is given; its slack s_0 is the *physical* violation, article III-A.2)::
+
+    x_{k+1} = F(x_k, u_k)                  RK2 of the one model (eq 34)
+    a_j d_o(p_b, S_o,j) + (1 - a_j) + s_c >= 0    quadrotor, payload, cable CPA, every slot j (eq 37)
+    W_min <= p_q +- s_q,  p_l +- s_l <= W_max   (two rows per axis, eq 38-39)
+    x_min <= x_k <= x_max,  u_min <= u_k <= u_max,  s_k >= 0   (eq 35-36)
+
+a_j in {0, 1} switches a slot on or off by parameter, so the problem keeps its shape at run time.
+d_o is the ellipsoid's quadric (SEED-NOTES erratum 8), S_o has semi-axes sqrt(3)/2 (u, v, w) + beta_o,
+S_e the same with beta_e; obstacles move at constant velocity over the horizon.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from onboard.model.dynamics import symbolic_derivative
+from onboard.model.geometry import cable_cpa, ellipsoid_axes_from_cuboid, quadric
+from onboard.model.integrators import rk2
+from onboard.model.kinematics import cable_vector
+from onboard.model.layout import IDX, NU, NX, POS, SWING, SWING_RATE, VEL
+from onboard.model.params import N_PARAMS, PARAM_NAMES, VehicleParams
+from onboard.planner.config import PlannerConfig
+from onboard.planner.steering import steering_direction
+from onboard.planner.types import ObstacleEstimate, Vec3
+
+NS = 3                      # slacks per stage: [s_c (collision), s_q (quad workspace), s_l (payload ws)]
+SLOT_FIELDS = 13            # centre (3), axes S_o (3), axes S_o cable (3), axes S_e (3), active (1)
+PARKED_CENTER = np.array([100.0, 100.0, 100.0])   # where an empty slot sits (masked by a_j = 0 anyway)
+BODIES = ("quadrotor", "payload", "cable")
+_L_IDX = PARAM_NAMES.index("l")
+
+
+class ParamLayout:
+    """Offsets in the per-stage parameter vector p_k (one column per stage k = 0..N)."""
+
+    goal = slice(0, 3)
+    nav_scale = 3          # 1 / max(|p_goal - p_start|, d_min)^2
+    w_nav = 4
+    w_in = 5
+    w_pf = 6
+    w_swing = 7
+    w_steer = 8
+    w_slack = 9
+    steer_dir = slice(10, 12)
+    w_nav_stage = 12
+    obstacles_start = 13
+
+    def __init__(self, slots: int) -> None:
+        self.slots = slots
+
+    @property
+    def size(self) -> int:
+        return self.obstacles_start + SLOT_FIELDS * self.slots
+
+    def slot(self, j: int) -> int:
+        return self.obstacles_start + SLOT_FIELDS * j
+
+
+@dataclass(frozen=True)
+class StageParameters:
+    """The numeric parameters of one solve: P (n_p, N+1), and which obstacles took the slots."""
+
+    P: np.ndarray
+    used: tuple[str, ...]
+    dropped: tuple[str, ...]
+    steer_dir: np.ndarray | None
+
+
+class PlannerProblem:
+    """The NMPC problem (article III) for one config and vehicle; symbolic pieces built lazily, once."""
+
+    def __init__(self, config: PlannerConfig, vehicle: VehicleParams) -> None:
+        self.config = config
+        self.vehicle = vehicle
+        self.N = config.horizon
+        self.dt = config.dt_s
+        self.K = config.obstacles.slots
+        self.layout = ParamLayout(self.K)
+        self.np = self.layout.size
+        self.pv = vehicle.to_vector()
+        self.ng = 3 * self.K + 12
+        lim = config.limits
+        tilt = np.radians(lim.tilt_max_deg)
+        self.u_lb = np.array([-tilt, -tilt, -lim.climb_rate_max_m_s])
+        self.u_ub = -self.u_lb
+        x_ub = np.full(NX, np.inf)
+        x_ub[SWING] = np.radians(lim.swing_angle_max_deg)
+        x_ub[SWING_RATE] = lim.swing_rate_max_rad_s
+        x_ub[VEL] = lim.speed_max_m_s
+        self.x_ub, self.x_lb = x_ub, -x_ub
+        ws = config.workspace
+        wmin, wmax = np.array(ws.min_enu_m), np.array(ws.max_enu_m)
+        self.g_lb = np.concatenate([np.zeros(3 * self.K), wmin, np.full(3, -np.inf), wmin, np.full(3, -np.inf)])
+        self.g_ub = np.concatenate([np.full(3 * self.K, np.inf), np.full(3, np.inf), wmax,
+                                    np.full(3, np.inf), wmax])
+
+    # --- symbolic problem pieces -----------------------------------------------------------------
+    @cached_property
+    def dynamics(self) -> ca.Function:
+        """F(x, u, pv) -> x_next: one RK2 step of the one model (eq 34)."""
+        x, u, pv = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("pv", N_PARAMS)
+        xn = rk2(lambda xx, uu: symbolic_derivative(xx, uu, pv), x, u, self.dt)
+        return ca.Function("mavp_planner_F", [x, u, pv], [xn], ["x", "u", "pv"], ["x_next"])
+
+    def _bodies(self, x: ca.SX, pv: ca.SX) -> tuple[ca.SX, ca.SX]:
+        p_q = x[POS]
+        p_l = p_q + cable_vector(x[IDX["theta_l_rad"]], x[IDX["phi_l_rad"]], pv[_L_IDX])
+        return p_q, p_l
+
+    def _slot(self, p: ca.SX, j: int) -> dict[str, ca.SX]:
+        o = self.layout.slot(j)
+        return {"c": p[o:o + 3], "ax_o": p[o + 3:o + 6], "ax_c": p[o + 6:o + 9], "ax_e": p[o + 9:o + 12],
+                "a": p[o + 12]}
+
+    def _pf_residuals(self, x: ca.SX, p: ca.SX, pv: ca.SX) -> list[ca.SX]:
+        L = self.layout
+        p_q, p_l = self._bodies(x, pv)
+        out = []
+        for j in range(self.K):
+            s = self._slot(p, j)
+            p_c, _ = cable_cpa(p_q, p_l, s["c"], s["ax_e"])
+            scale = ca.sqrt(p[L.w_pf] * s["a"])
+            out += [scale * ca.fmin(0, quadric(b, s["c"], s["ax_e"])) for b in (p_q, p_l, p_c)]
+        return out
+
+    def _common_residuals(self, x: ca.SX, p: ca.SX, pv: ca.SX) -> ca.SX:
+        L = self.layout
+        v = x[VEL][0:2]
+        v_hat = v / ca.sqrt(ca.sumsqr(v) + self.config.steering.speed_eps_m_s**2)
+        return ca.vertcat(ca.sqrt(p[L.w_swing]) * x[SWING], *self._pf_residuals(x, p, pv),
+                          ca.sqrt(p[L.w_steer]) * (v_hat - p[L.steer_dir]))
+
+    @cached_property
+    def stage_residual(self) -> ca.Function:
+        """r_s(x, u, p_k, pv): stage residuals (eq 29, 31-33)."""
+        x, u = ca.SX.sym("x", NX), ca.SX.sym("u", NU)
+        p, pv = ca.SX.sym("p", self.np), ca.SX.sym("pv", N_PARAMS)
+        L = self.layout
+        nav = ca.sqrt(p[L.w_nav_stage] * p[L.nav_scale]) * (x[POS] - p[L.goal])
+        r = ca.vertcat(ca.sqrt(p[L.w_in]) * u, self._common_residuals(x, p, pv), nav)
+        return ca.Function("mavp_planner_rs", [x, u, p, pv], [r], ["x", "u", "p", "pv"], ["r"])
+
+    @cached_property
+    def terminal_residual(self) -> ca.Function:
+        """r_t(x, p_N, pv): terminal residuals (eq 28 plus eq 29, 31, 33)."""
+        x, p, pv = ca.SX.sym("x", NX), ca.SX.sym("p", self.np), ca.SX.sym("pv", N_PARAMS)
+        L = self.layout
+        nav = ca.sqrt(p[L.w_nav] * p[L.nav_scale]) * (x[POS] - p[L.goal])
+        r = ca.vertcat(nav, self._common_residuals(x, p, pv))
+        return ca.Function("mavp_planner_rt", [x, p, pv], [r], ["x", "p", "pv"], ["r"])
+
+    @cached_property
+    def path_constraints(self) -> ca.Function:
+        """g(x, s, p_k, pv), bounded by [g_lb, g_ub]: collision (eq 37) and workspace (eq 38-39) rows."""
+        x, s = ca.SX.sym("x", NX), ca.SX.sym("s", NS)
+        p, pv = ca.SX.sym("p", self.np), ca.SX.sym("pv", N_PARAMS)
+        p_q, p_l = self._bodies(x, pv)
+        rows = []
+        for j in range(self.K):
+            sl = self._slot(p, j)
+            p_c, _ = cable_cpa(p_q, p_l, sl["c"], sl["ax_c"])
+            for b, ax in ((p_q, sl["ax_o"]), (p_l, sl["ax_o"]), (p_c, sl["ax_c"])):
+                rows.append(sl["a"] * quadric(b, sl["c"], ax) + (1 - sl["a"]) + s[0])
+        g = ca.vertcat(*rows, p_q + s[1], p_q - s[1], p_l + s[2], p_l - s[2])
+        return ca.Function("mavp_planner_g", [x, s, p, pv], [g], ["x", "s", "p", "pv"], ["g"])
+
+    @cached_property
+    def payload(self) -> ca.Function:
+        x, pv = ca.SX.sym("x", NX), ca.SX.sym("pv", N_PARAMS)
+        return ca.Function("mavp_planner_pl", [x, pv], [self._bodies(x, pv)[1]])
+
+    @cached_property
+    def objective(self) -> ca.Function:
+        """J(X (16, N+1), U (3, N), S (3, N+1), P (n_p, N+1), pv): the objective (eq 26), mapped."""
+        N = self.N
+        X, U = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
+        S, P, pv = ca.MX.sym("S", NS, N + 1), ca.MX.sym("P", self.np, N + 1), ca.MX.sym("pv", N_PARAMS)
+        rs = self.stage_residual.map(N)(X[:, :N], U, P[:, :N], pv)
+        rt = self.terminal_residual(X[:, N], P[:, N], pv)
+        w_slack = P[self.layout.w_slack, 0]
+        J = ca.sumsqr(rs) + ca.sumsqr(rt) + w_slack * ca.sum1(ca.sum2(S[:, 1:]))
+        return ca.Function("mavp_planner_J", [X, U, S, P, pv], [J], ["X", "U", "S", "P", "pv"], ["J"])
+
+    @cached_property
+    def assess(self) -> ca.Function:
+        """(x0, U, X_it, P, pv) -> (X, G, J0, defect, PL), one call per solve:
+
+        X the rollout of U through F from x0 (a dynamically exact plan), G its path-constraint values at
+        zero slack (n_g, N+1; column 0 is the measured state), J0 its objective without the slack term,
+        ``defect`` the largest |x_{k+1} - F(x_k, u_k)| of a method's (lifted) iterate X_it, PL the
+        payload positions (3, N+1) of X."""
+        N = self.N
+        x0, U, Xi = ca.MX.sym("x0", NX), ca.MX.sym("U", NU, N), ca.MX.sym("X_it", NX, N + 1)
+        P, pv = ca.MX.sym("P", self.np, N + 1), ca.MX.sym("pv", N_PARAMS)
+        X = ca.horzcat(x0, self.dynamics.mapaccum(N)(x0, U, pv))
+        G = self.path_constraints.map(N + 1)(X, ca.MX.zeros(NS, N + 1), P, pv)
+        J0 = self.objective(X, U, ca.MX.zeros(NS, N + 1), P, pv)
+        defect = ca.mmax(ca.fabs(Xi[:, 1:] - self.dynamics.map(N)(Xi[:, :N], U, pv)))
+        PL = self.payload.map(N + 1)(X, pv)
+        return ca.Function("mavp_planner_assess", [x0, U, Xi, P, pv], [X, G, J0, defect, PL],
+                           ["x0", "U", "X_it", "P", "pv"], ["X", "G", "J0", "defect", "PL"])
+
+    # --- numeric helpers -------------------------------------------------------------------------
+    def slack_from_g(self, G: np.ndarray) -> np.ndarray:
+        """The least slacks [s_c, s_q, s_l] (3, n) that make constraint columns G (n_g, n) hold."""
+        K3 = 3 * self.K
+        s_c = np.maximum(0.0, -np.min(G[:K3], axis=0)) if self.K else np.zeros(G.shape[1])
+        lo, hi = self.g_lb[K3:, None], self.g_ub[K3:, None]
+        with np.errstate(invalid="ignore"):
+            viol = np.maximum(np.nan_to_num(lo - G[K3:], neginf=0.0), np.nan_to_num(G[K3:] - hi, neginf=0.0))
+        return np.stack([s_c, np.maximum(0.0, viol[:6].max(axis=0)), np.maximum(0.0, viol[6:].max(axis=0))])
+
+    def stage0_slack(self, x0: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """[s_c, s_q, s_l] the measured state needs: > 0 means a physical violation (III-A.2)."""
+        g = np.asarray(self.path_constraints(x0, np.zeros(NS), P[:, 0], self.pv), float)
+        return self.slack_from_g(g)[:, 0]
+
+    def state_bound_violation(self, x: np.ndarray) -> float:
+        """How far a state lies outside the state bounds (eq 35), 0 inside."""
+        return float(max(0.0, np.max(self.x_lb - x), np.max(x - self.x_ub)))
+
+    def parameters(self, x0: np.ndarray, goal_enu_m: Vec3, start_enu_m: Vec3,
+                   obstacles: Sequence[ObstacleEstimate], weights: dict[str, float] | None = None,
+                   ) -> StageParameters:
+        """Stage parameters P (n_p, N+1): goal, normaliser, weights, steering, predicted obstacles.
+
+        Obstacles farther than the detection range from p_q are dropped (III-C.5); of the rest the
+        nearest ``slots`` are kept (in name order, so a slot keeps its obstacle between solves). Each is
+        predicted at constant velocity, c_k = c + v k dt.
+        """
+        cfg, L, N = self.config, self.layout, self.N
+        w = cfg.weights.model_dump()
+        if weights:
+            w.update(weights)
+        p_q = np.asarray(x0, float)[POS]
+        goal = np.asarray(goal_enu_m, float)
+        start = np.asarray(start_enu_m, float)
+        P = np.zeros((self.np, N + 1))
+        P[L.goal] = goal[:, None]
+        P[L.nav_scale] = 1.0 / max(float(np.linalg.norm(goal - start)), cfg.nav_min_distance_m) ** 2
+        P[L.w_nav], P[L.w_in], P[L.w_pf] = w["navigation"], w["inputs"], w["potential_field"]
+        P[L.w_swing], P[L.w_slack], P[L.w_nav_stage] = w["swing"], w["slack"], w["navigation_stage"]
+        oc = cfg.obstacles
+        in_range = sorted(((float(np.linalg.norm(o.center_enu_m - p_q)), o) for o in obstacles
+                           if np.linalg.norm(o.center_enu_m - p_q) <= oc.detection_range_m),
+                          key=lambda t: t[0])
+        kept = sorted((o for _, o in in_range[:self.K]), key=lambda o: o.name)
+        dropped = tuple(o.name for _, o in in_range[self.K:])
+        t = np.arange(N + 1) * self.dt
+        axes_e = []
+        for j in range(self.K):
+            o0 = L.slot(j)
+            if j < len(kept):
+                ob = kept[j]
+                P[o0:o0 + 3] = ob.center_enu_m[:, None] + ob.vel_enu_m_s[:, None] * t[None, :]
+                P[o0 + 3:o0 + 6] = ellipsoid_axes_from_cuboid(ob.size_m, oc.buffer_m)[:, None]
+                P[o0 + 6:o0 + 9] = ellipsoid_axes_from_cuboid(ob.size_m, oc.cable_buffer_m)[:, None]
+                ax_e = ellipsoid_axes_from_cuboid(ob.size_m, oc.expanded_buffer_m)
+                P[o0 + 9:o0 + 12] = ax_e[:, None]
+                P[o0 + 12] = 1.0
+                axes_e.append(ax_e)
+            else:
+                P[o0:o0 + 3] = PARKED_CENTER[:, None]
+                P[o0 + 3:o0 + 12] = 1.0
+                P[o0 + 12] = 0.0
+        steer = None
+        if cfg.steering.enabled and w["steering"] > 0:
+            steer = steering_direction(p_q, goal, [o.center_enu_m for o in kept], axes_e,
+                                       cfg.steering.directions, cfg.steering.range_m)
+        if steer is not None:
+            P[L.w_steer] = w["steering"]
+            P[L.steer_dir] = steer[:, None]
+        return StageParameters(P=P, used=tuple(o.name for o in kept), dropped=dropped, steer_dir=steer)

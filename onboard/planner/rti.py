@@ -1,0 +1,219 @@
+"""Gauss-Newton real-time iteration (RTI): one SQP step per control period on a structured QP (HPIPM).
+
+Around the (shifted) iterate (x̄, ū) every stage is linearised (Diehl's RTI, the scheme acados runs):
+
+* cost: |r(x̄ + dx, ū + du)|^2 ~ |r̄ + J d|^2, so the QP Hessian is the Gauss-Newton 2 JᵀJ (positive
+  semi-definite by construction; the residual form of :mod:`onboard.planner.problem` makes this possible)
+  and the gradient 2 Jᵀr̄; the slack penalty w_slack 1ᵀs is linear;
+* dynamics: dx_{k+1} = A_k dx_k + B_k du_k + (F(x̄_k, ū_k) - x̄_{k+1});
+* path constraints of stage k+1 are *folded* into stage k through the dynamics,
+  g(F(x_k, u_k), s_{k+1}) ~ ḡ + G_x (A_k dx_k + B_k du_k) + G_s s_{k+1}, with s_{k+1} a control of stage
+  k. This is the same QP (the linearised dynamics define dx_{k+1} exactly so), but stage N needs no
+  controls, which casadi's HPIPM interface requires; and x_0 is no variable at all (nx_0 = 0).
+
+QP variables per stage: stage 0 [du_0, s_1]; stage 1..N-1 [dx_k, du_k, s_{k+1}]; stage N [dx_N].
+The per-stage linearisation is one SX function mapped over the horizon in an MX function, so its size
+does not grow with N; with ``solver.compile`` the whole linearisation (and the plan assessment) is
+generated as C, compiled with gcc -O3 and cached on disk (:mod:`onboard.planner.codegen`): a few seconds
+for a first build, ~0.1 s to load. ``max_iterations`` > 1 turns RTI into a full-step Gauss-Newton SQP
+(used to check that it converges to IPOPT's solution).
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+from onboard.model.layout import NU, NX
+from onboard.model.params import N_PARAMS
+from onboard.planner.base import Iterate, RawOutcome
+from onboard.planner.codegen import compile_functions
+from onboard.planner.problem import NS, PlannerProblem
+
+NV = NU + NS  # controls of a QP stage: input step and next stage's slacks
+
+
+class RtiMethod:
+    """Gauss-Newton SQP/RTI with casadi's HPIPM conic interface."""
+
+    name = "rti"
+    lin: ca.Function
+    qp: ca.Function
+
+    def __init__(self, problem: PlannerProblem, progress: bool = True) -> None:
+        self.problem = pr = problem
+        N, K = pr.N, pr.K
+        self.cfg = pr.config.solver
+        self._stage, self._term = self._stage_functions()
+        self._build_qp_functions(N)
+        if self.cfg.compile:  # the whole linearisation (stage functions, map, assembly) and the assessment
+            self.lin, assess = compile_functions([self.lin, pr.assess], tag=f"rti_N{N}_K{K}",
+                                                 progress=progress)
+            pr.assess = assess  # type: ignore[misc]  # same function, compiled
+        nz_stage = NX + NV
+        # index maps from the QP primal vector into X (16, N+1), U (3, N), S (3, N+1)
+        self.n_y = NV + (N - 1) * nz_stage + NX
+        offs = np.array([0] + [NV + (k - 1) * nz_stage for k in range(1, N + 1)])
+        self._ix = np.stack([offs[k] + np.arange(NX) for k in range(1, N + 1)], axis=1)   # (16, N)
+        uoff = np.array([0] + [offs[k] + NX for k in range(1, N)])
+        self._iu = uoff[None, :] + np.arange(NU)[:, None]                                   # (3, N)
+        self._is = uoff[None, :] + NU + np.arange(NS)[:, None]                              # (3, N)
+
+    # --- symbolic linearisation ------------------------------------------------------------------
+    def _stage_functions(self) -> tuple[ca.Function, ca.Function]:
+        pr = self.problem
+        x, u, xn = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("xn", NX)
+        p, pn, pv = ca.SX.sym("p", pr.np), ca.SX.sym("pn", pr.np), ca.SX.sym("pv", N_PARAMS)
+        s = ca.SX.sym("s", NS)
+        reg = self.cfg.regularisation
+        r = pr.stage_residual(x, u, p, pv)
+        Jr = ca.jacobian(r, ca.vertcat(x, u))
+        F = pr.dynamics(x, u, pv)
+        A, B = ca.jacobian(F, x), ca.jacobian(F, u)
+        y = ca.SX.sym("y", NX)  # next state, to differentiate g in it
+        g_y = pr.path_constraints(y, s, pn, pv)
+        Gx_y, Gs = ca.jacobian(g_y, y), ca.jacobian(g_y, s)
+        g_bar = ca.substitute(g_y, ca.vertcat(y, s), ca.vertcat(F, ca.SX.zeros(NS)))
+        Gx = ca.substitute(Gx_y, ca.vertcat(y, s), ca.vertcat(F, ca.SX.zeros(NS)))
+        Gs = ca.substitute(Gs, s, ca.SX.zeros(NS))
+        Hxu = 2 * ca.mtimes(Jr.T, Jr) + reg * ca.SX.eye(NX + NU)
+        H = ca.diagcat(Hxu, reg * ca.SX.eye(NS))
+        q = ca.vertcat(2 * ca.mtimes(Jr.T, r), p[pr.layout.w_slack] * ca.SX.ones(NS))
+        dyn_rows = ca.horzcat(A, B, ca.SX(NX, NS))
+        g_rows = ca.horzcat(ca.mtimes(Gx, A), ca.mtimes(Gx, B), Gs)
+        stage = ca.Function(
+            "mavp_rti_stage", [x, u, xn, p, pn, pv],
+            [H, q, dyn_rows, F - xn, g_rows, g_bar, ca.sumsqr(r)],
+            ["x", "u", "xn", "p", "pn", "pv"], ["H", "q", "M_dyn", "b", "M_g", "g", "c"])
+        rt = pr.terminal_residual(x, p, pv)
+        Jt = ca.jacobian(rt, x)
+        term = ca.Function("mavp_rti_term", [x, p, pv],
+                           [2 * ca.mtimes(Jt.T, Jt) + reg * ca.SX.eye(NX), 2 * ca.mtimes(Jt.T, rt),
+                            ca.sumsqr(rt)], ["x", "p", "pv"], ["H", "q", "c"])
+        return stage, term
+
+    def _build_qp_functions(self, N: int) -> None:
+        pr = self.problem
+        ng = pr.ng
+        Xb, Ub = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
+        P, pv = ca.MX.sym("P", pr.np, N + 1), ca.MX.sym("pv", N_PARAMS)
+        out = self._stage.map(N)(Xb[:, :N], Ub, Xb[:, 1:], P[:, :N], P[:, 1:], pv)
+        H_all, q_all, Md_all, b_all, Mg_all, g_all, c_all = out
+        Ht, qt, ct = self._term(Xb[:, N], P[:, N], pv)
+        nzs = NX + NV
+        Hs = ca.horzsplit(H_all, nzs)
+        Mds = ca.horzsplit(Md_all, nzs)
+        Mgs = ca.horzsplit(Mg_all, nzs)
+        qs = ca.vertsplit(ca.vec(q_all), nzs)
+        H_blocks = [Hs[0][NX:, NX:], *Hs[1:], Ht]
+        H = ca.diagcat(*H_blocks)
+        q = ca.vertcat(qs[0][NX:], *qs[1:], qt)
+        row_blocks = [ca.vertcat(Mds[0][:, NX:], Mgs[0][:, NX:])]
+        row_blocks += [ca.vertcat(Mds[k], Mgs[k]) for k in range(1, N)]
+        A = ca.diagcat(*row_blocks)
+        A = ca.horzcat(A, ca.MX(A.size1(), NX))
+        # -I on dx_{k+1} in stage k's dynamics rows
+        E = ca.DM(A.size1(), A.size2())
+        col = NV
+        for k in range(N):
+            r0 = k * (NX + ng)
+            E[r0:r0 + NX, col:col + NX] = -ca.DM.eye(NX)
+            col += NX + NV
+        A = A + E
+        self._E_sparsity = E.sparsity()
+        lbg = ca.DM(np.where(np.isfinite(pr.g_lb), pr.g_lb, -self.cfg.qp_inf))
+        ubg = ca.DM(np.where(np.isfinite(pr.g_ub), pr.g_ub, self.cfg.qp_inf))
+        bounds_lo, bounds_hi = [], []
+        for k in range(N):
+            bounds_lo += [-b_all[:, k], lbg - g_all[:, k]]
+            bounds_hi += [-b_all[:, k], ubg - g_all[:, k]]
+        lba, uba = ca.vertcat(*bounds_lo), ca.vertcat(*bounds_hi)
+        inf = self.cfg.qp_inf
+        xl = ca.DM(np.maximum(pr.x_lb, -inf))
+        xu = ca.DM(np.minimum(pr.x_ub, inf))
+        ul, uu = ca.DM(pr.u_lb), ca.DM(pr.u_ub)
+        lo = [ul - Ub[:, 0], ca.DM.zeros(NS)]
+        hi = [uu - Ub[:, 0], ca.DM.ones(NS) * inf]
+        for k in range(1, N):
+            lo += [xl - Xb[:, k], ul - Ub[:, k], ca.DM.zeros(NS)]
+            hi += [xu - Xb[:, k], uu - Ub[:, k], ca.DM.ones(NS) * inf]
+        lo.append(xl - Xb[:, N])
+        hi.append(xu - Xb[:, N])
+        lbx, ubx = ca.vertcat(*lo), ca.vertcat(*hi)
+        cost = ca.sum2(c_all) + ct
+        self.lin = ca.Function("mavp_rti_lin", [Xb, Ub, P, pv], [H, q, A, lba, uba, lbx, ubx, cost],
+                               ["X", "U", "P", "pv"], ["H", "q", "A", "lba", "uba", "lbx", "ubx", "cost"])
+        nx = [0] + [NX] * N
+        nu = [NV] * N + [0]
+        ngs = [ng] * N + [0]
+        self._qp_struct = {"h": H.sparsity(), "a": A.sparsity()}
+        self._qp_dims = {"N": N, "nx": nx, "nu": nu, "ng": ngs, "inf": inf, "error_on_fail": False}
+        self.qp = self._qp_solver(self.cfg.qp_mode)
+        self.qp_retry = None if self.cfg.qp_retry_mode == "none" else self._qp_solver(self.cfg.qp_retry_mode)
+
+    def _qp_solver(self, mode: str) -> ca.Function:
+        c, tol = self.cfg, self.cfg.qp_tolerance
+        hp = {"mode": mode, "iter_max": c.qp_max_iterations, "mu0": c.qp_mu0, "warm_start": 0,
+              "res_g_max": tol, "res_b_max": tol, "res_d_max": tol, "res_m_max": tol}
+        return ca.conic(f"mavp_rti_qp_{mode}", "hpipm", self._qp_struct, {**self._qp_dims, "hpipm": hp})
+
+    def _solve_qp(self, args: dict) -> tuple[np.ndarray, int, str]:
+        """Solve one QP; retry once in the retry mode when the first attempt fails."""
+        for solver in (self.qp, self.qp_retry):
+            if solver is None:
+                break
+            sol = solver(**args)
+            st = solver.stats()
+            status = int(st.get("return_status", -1))
+            y = np.asarray(sol["x"], float).ravel()
+            if status == 0 and np.all(np.isfinite(y)):
+                return y, status, f"hpipm {solver.name()[12:]} ok ({st.get('iter_count', '?')} QP iterations)"
+        return y, status, f"hpipm status {status}"
+
+    # --- solve -----------------------------------------------------------------------------------
+    def _unpack(self, y: np.ndarray, X: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                                           np.ndarray, float]:
+        dX = y[self._ix]
+        dU = y[self._iu]
+        Xn = X.copy()
+        Xn[:, 1:] += dX
+        Un = U + dU
+        S = np.zeros((NS, X.shape[1]))
+        S[:, 1:] = np.maximum(y[self._is], 0.0)
+        step = float(max(np.max(np.abs(dX)), np.max(np.abs(dU))))
+        return Xn, Un, S, step
+
+    def solve(self, x0: np.ndarray, P: np.ndarray, guess: Iterate, t_budget_s: float | None) -> RawOutcome:
+        pv = self.problem.pv
+        X = guess.X.copy()
+        X[:, 0] = x0
+        U = np.clip(guess.U, self.problem.u_lb[:, None], self.problem.u_ub[:, None])
+        S = guess.S.copy()
+        t_start = time.perf_counter()
+        it, converged, out_of_time, ok, msg = 0, False, False, False, ""
+        last_t = 0.0
+        for it in range(1, self.cfg.max_iterations + 1):
+            t_it = time.perf_counter()
+            H, q, A, lba, uba, lbx, ubx, _c = self.lin(X, U, P, pv)
+            y, status, qmsg = self._solve_qp({"h": H, "g": q, "a": A, "lba": lba, "uba": uba, "lbx": lbx,
+                                              "ubx": ubx})
+            if status != 0:
+                msg = f"{qmsg} at SQP iteration {it}"
+                ok = it > 1 and ok  # an earlier iterate stays usable
+                it -= 1
+                break
+            X, U, S, step = self._unpack(y, X, U)
+            ok = True
+            msg = qmsg
+            if step < self.cfg.tolerance:
+                converged = True
+                break
+            now = time.perf_counter()
+            last_t = now - t_it
+            if t_budget_s is not None and (now - t_start) + last_t > t_budget_s:
+                out_of_time = it < self.cfg.max_iterations
+                break
+        return RawOutcome(iterate=Iterate(X=X, U=U, S=S), ok=ok, converged=converged,
+                          out_of_time=out_of_time, iterations=it, message=msg)
