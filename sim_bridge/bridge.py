@@ -130,8 +130,6 @@ class Bridge:
         self._next_traj_s = 0.0
         self._q_prev = self._q_ned()
         self._rates = np.zeros(3)
-        self._last_mode = self.autopilot.mode
-        self._last_armed = self.autopilot.armed
         self.mission_start_s: float | None = None  # first step under attitude control (BridgeConfig)
         self.autopilot.update(self._truth(), config.sim_dt_s)  # let it see where it stands
         self.plant.motors_on = self.autopilot.armed
@@ -205,13 +203,7 @@ class Bridge:
         self.log(f"mission start (attitude control); initial swing {swing}")
 
     def _note_state_changes(self) -> None:
-        ap = self.autopilot
-        if ap.mode != self._last_mode:
-            self.log(f"MODE {ap.mode.name}")
-            self._last_mode = ap.mode
-        if ap.armed != self._last_armed:
-            self.log("ARMED" if ap.armed else "DISARMED")
-            self._last_armed = ap.armed
+        """Autopilot texts out; a mode/arming change is logged and announced by the server's HEARTBEAT."""
         self.server.flush_autopilot_texts()
         self.server.heartbeat_if_changed()
 

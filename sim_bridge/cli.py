@@ -40,6 +40,11 @@ def bridge(
         help="Write the ground truth (clearances, collisions, breaches, 10 Hz trajectory) here as JSON "
              "when the bridge stops.")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No event log on stdout.")] = False,
+    signing_key_file: Annotated[Path | None, typer.Option(
+        "--signing-key-file", dir_okay=False,
+        help="MAVLink 2 signing key (64 hex digits, mode 0600; deploy/mavlink-signing-key.sh makes one). "
+             "Then, like ArduPilot with signing on, unsigned, wrongly signed and replayed messages are "
+             "refused (counted, STATUSTEXT at most 1/s) and every message sent is signed.")] = None,
 ) -> None:
     """Run the simulated vehicle: physics, people, emulated mocap and an ArduCopter-like MAVLink autopilot."""
     from mavp.schema import ConfigError, load_yaml
@@ -54,9 +59,18 @@ def bridge(
     if lockstep_period is not None:
         cfg = cfg.model_copy(update={"lockstep_period_s": lockstep_period})
     uris = list(mavlink) if mavlink else [DEFAULT_MAVLINK]
+    key = None
+    if signing_key_file is not None:
+        from onboard.link.session import load_signing_key_file
+
+        try:
+            key = load_signing_key_file(signing_key_file)
+        except ValueError as exc:
+            typer.echo(f"bridge: {exc}", err=True)
+            raise typer.Exit(2) from None
     try:
         run_bridge(cfg, uris, lockstep=lockstep, speed=speed, duration_s=duration, seed=seed,
-                   truth_out=truth_out, quiet=quiet)
+                   truth_out=truth_out, quiet=quiet, signing_key=key)
     except ValueError as exc:
         typer.echo(f"bridge: {exc}", err=True)
         raise typer.Exit(2) from None

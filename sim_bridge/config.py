@@ -19,6 +19,13 @@ Example (every key optional)::
     lockstep_period_s: 0.05            # simulated time per lock-step "step"
     max_tilt_deg: 30.0                 # the model's tilt limit (ANGLE_MAX may lower it)
     signing_key_hex: null              # MAVLink 2 signing key, 64 hex digits (or --signing-key-file)
+    initial_swing_rad: [0.1, -0.05]    # (theta_l, phi_l) set at the mission start (see below); null: none
+    world_starts_with_mission: false   # obstacles stand still (world clock stopped) until the mission start
+
+The *mission start* is the first physics step in which the airborne, armed vehicle flies under attitude
+control (GUIDED angle sub-mode: the companion computer's first SET_ATTITUDE_TARGET after its take-off,
+i.e. when its planner takes over). That is where the thesis' simulations begin (article V-A1: "starts at
+(-2, 0, 1.1) with a randomised initial swing"), so a scenario can start its people and its swing there.
 """
 
 from __future__ import annotations
@@ -66,6 +73,10 @@ class BridgeConfig(StrictModel):
     max_tilt_deg: float = Field(default=30.0, gt=0.0, le=60.0)
     signing_key_hex: str | None = Field(default=None, description="MAVLink 2 signing key (64 hex digits); "
                                         "on: unsigned, badly signed and replayed frames are refused")
+    initial_swing_rad: tuple[float, float] | None = Field(
+        default=None, description="(theta_l, phi_l) [rad] given to the payload, at rest, at the mission start")
+    world_starts_with_mission: bool = Field(
+        default=False, description="obstacle motion (the world clock) starts at the mission start, not t = 0")
 
     @field_validator("vehicle_name")
     @classmethod

@@ -42,6 +42,13 @@ class MocapConfig(StrictModel):
     outages_s: tuple[tuple[float, float], ...] = Field(
         default=(), description="scheduled outages [start, end) on the mocap clock [s]: no frames")
     track_obstacles: bool = Field(default=True, description="publish every person/obstacle as a body")
+    # scheduled faults (issue 8's fault injection; mavp.sim.faults maps a scenario's `faults:` onto these)
+    latency_spikes_s: tuple[tuple[float, float, float], ...] = Field(
+        default=(), description="[start, end) windows and their extra latency [s, s, s]; delivery stays in order")
+    body_outages: tuple[tuple[str, float, float], ...] = Field(
+        default=(), description="[body, start, end): one body (e.g. a person) unseen in that window [s]")
+    nan_frames_s: tuple[float, ...] = Field(
+        default=(), description="the first frame at or after each time carries a NaN vehicle position")
 
     @field_validator("outages_s")
     @classmethod

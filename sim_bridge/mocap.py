@@ -76,6 +76,9 @@ class MocapEmulator:
         self.frames_dropped = 0       # lost to dropout or outage
         self.frames_skipped = 0       # due frames never captured (physics step longer than the period)
         self.bodies_dropped = 0
+        self.nan_frames = 0
+        self._nan_pending = sorted(self.config.nan_frames_s)
+        self._last_delivery_s = -math.inf
 
     @property
     def next_capture_s(self) -> float:
@@ -98,8 +101,17 @@ class MocapEmulator:
         if lost or self._in_outage(t_s) or not frame:
             self.frames_dropped += 1     # (a frame in which every body is occluded is lost too)
             return
+        if self._nan_pending and t_s + _EPS >= self._nan_pending[0]:
+            self._nan_pending.pop(0)
+            self.nan_frames += 1
+            frame = [msgspec.structs.replace(p, pos_enu_m=(math.nan, p.pos_enu_m[1], p.pos_enu_m[2]))
+                     if p.body == "vehicle" else p for p in frame]
         self.frames_captured += 1
-        self._pending.append((t_s + cfg.latency_s, frame))
+        extra = sum(x for a, b, x in cfg.latency_spikes_s if a <= t_s < b)
+        # a mocap system delivers in order: a frame never overtakes one delayed by a spike
+        delivery = max(t_s + cfg.latency_s + extra, self._last_delivery_s)
+        self._last_delivery_s = delivery
+        self._pending.append((delivery, frame))
 
     def due(self, t_s: float) -> list[Frame]:
         """Frames whose delivery time (stamp + latency) has come by ``t_s``, oldest first."""
@@ -134,6 +146,9 @@ class MocapEmulator:
             for o in world.obstacles:
                 bodies.append((o.name, self._noisy_pos(o.center_enu_m), (1.0, 0.0, 0.0, 0.0)))
         keep = self._rng.random(len(bodies)) >= cfg.body_dropout_probability
+        for i, (name, _, _) in enumerate(bodies):
+            if any(n == name and a <= t_s < b for n, a, b in cfg.body_outages):
+                keep[i] = False
         self.bodies_dropped += int(np.sum(~keep))
         return [MocapPose(body=name, stamp_s=float(t_s), frame_seq=int(k), pos_enu_m=pos,
                           q_wxyz_body_to_enu=quat)

@@ -17,6 +17,7 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 | outside geofence | (workspace + margin) | LAND |
 | autopilot leaves GUIDED/GUIDED_NOGPS | immediately | PILOT: stop the setpoint stream |
 | battery low | (reported by autopilot) | LAND |
+| restarted while airborne in GUIDED | at start | HOVER: hold position where it is |
 """
 
 from __future__ import annotations
@@ -168,6 +169,11 @@ class FlightStateMachine:
         s = self.state
         cmd = i.command
         if s is FlightState.IDLE:
+            if i.armed and not i.landed and i.autopilot_mode in GUIDED_MODES and i.altitude_m is not None \
+                    and i.altitude_m > 0.3:
+                # a restarted onboard process finds the vehicle flying in GUIDED: take over, hold position
+                self._go(i.t_s, FlightState.HOVER, "resumed control of an airborne vehicle", ev)
+                return Decision(self.state, SetpointSource.POSITION_HOLD, Request.NONE, tuple(ev))
             if cmd in (Command.ARM, Command.TAKEOFF):
                 self._go(i.t_s, FlightState.ARMING, f"operator {cmd.value}", ev)
                 self._takeoff_requested = cmd is Command.TAKEOFF

@@ -122,3 +122,15 @@ def test_operator_hold_stops_the_goal_until_resumed() -> None:
     assert fsm.update(replace(air, t_s=t + 0.1, command=Command.HOLD)).state is FlightState.HOVER
     assert fsm.update(replace(air, t_s=t + 0.2)).state is FlightState.HOVER
     assert fsm.update(replace(air, t_s=t + 0.3, command=Command.RESUME)).state is FlightState.NMPC
+
+
+def test_a_restarted_onboard_process_takes_over_an_airborne_vehicle_and_holds_position() -> None:
+    fsm = FlightStateMachine()
+    d = fsm.update(replace(BASE, t_s=30.0, armed=True, landed=False, altitude_m=1.2))
+    assert d.state is FlightState.HOVER and d.setpoint is SetpointSource.POSITION_HOLD
+    # but not a vehicle on the ground, nor one a pilot is flying
+    for change in ({"landed": True, "altitude_m": 0.0}, {"autopilot_mode": "LOITER"}):
+        fsm = FlightStateMachine()
+        inputs = {"t_s": 30.0, "armed": True, "landed": False, "altitude_m": 1.2, **change}
+        d = fsm.update(replace(BASE, **inputs))
+        assert d.state is FlightState.IDLE and d.setpoint is SetpointSource.NONE
