@@ -115,6 +115,7 @@ class Onboard:
         self._stepping = False
         self._sim_t = 0.0
         self.vision_send_errors = 0
+        self._last_overrun_event = -math.inf
 
     # --- goal validation (runs on a Zenoh thread) ----------------------------------------------------
     def _validate_goal(self, goal: wire.GoalRequest) -> str | None:
@@ -322,6 +323,9 @@ class Onboard:
             if target is None:
                 target = est.pos_enu_m
             plan = self.planner.solve(est.x, target, self._obstacles(now or 0.0))
+            extra = sum(x for a, b, x in self.cfg.inject_planner_overrun if a <= (now or 0.0) < b)
+            if extra > 0:  # an injected fault: the planner step overruns
+                time.sleep(extra / 1000.0)
             self.stats.solve_ms.append(plan.solve_time_s * 1e3)
             if not plan.status.fresh:
                 self.stats.planner_failures += 1
@@ -349,9 +353,14 @@ class Onboard:
         self.stats.cycles += 1
         if loop_ms > self.period_s * 1e3:
             self.stats.deadline_misses += 1
+            if time.monotonic() - self._last_overrun_event > 1.0:  # at most one event a second
+                self._last_overrun_event = time.monotonic()
+                self._event(f"deadline missed: cycle took {loop_ms:.0f} ms of {self.period_s * 1e3:.0f} ms "
+                            f"({self.stats.deadline_misses} misses)")
         self._publish(now, decision, tel.mode, tel.armed, est, plan, loop_ms, latency_ms, link_age)
         self._log_cycle(now, decision, est, plan, setpoint, loop_ms, latency_ms, tel.mode)
-        self._stepping = self._stepping or decision.state is not FlightState.IDLE
+        # lock-step: advance simulated time once there is a flight (or an armed vehicle to take over)
+        self._stepping = self._stepping or decision.state is not FlightState.IDLE or tel.armed
         return decision
 
     # --- output ----------------------------------------------------------------------------------------

@@ -159,6 +159,10 @@ class Bridge:
         u = ap.update(self._truth(), dt)
         p.motors_on = ap.armed
         p.yaw_rad = frames.yaw_ned_to_enu(ap.yaw_ned_rad)
+        low = self.config.battery_low_at_s
+        if low is not None and p.t_s >= low and self.server.battery_remaining_pct > 10:
+            self.server.battery_remaining_pct = 10
+            self.log("fault: battery at 10 %")
         if self.mission_start_s is None and self._attitude_flight():
             self._start_mission()
         p.step(u, dt)

@@ -63,6 +63,8 @@ class BridgeConfig(StrictModel):
     fidelity: FidelityConfig = Field(default_factory=FidelityConfig)
     world: WorldSpec = Field(default_factory=WorldSpec)
     zenoh_listen: tuple[str, ...] = ()
+    battery_low_at_s: float | None = Field(
+        default=None, ge=0, description="fault: SYS_STATUS reports 10 % battery from this simulated time on [s]")
     mocap_topic: Literal["vehicle", "sim"] = Field(
         default="vehicle", description="publish mocap on mavp/<v>/mocap/<body> (as a mocap system feeding "
         "the onboard side directly) or on mavp/sim/<v>/mocap/<body> (for `mavp ground` to republish)")

@@ -120,6 +120,7 @@ class TelemetryServer:
         self._last_hb_wall = -math.inf
         self._hb_state = (autopilot.mode, autopilot.armed)
         self.bad_packets = 0
+        self.battery_remaining_pct = 100   # SYS_STATUS battery_remaining; a scheduled fault lowers it
 
     def log(self, text: str) -> None:
         self._log(text)
@@ -187,7 +188,8 @@ class TelemetryServer:
                        [0] * 8, [0] * 8, [0] * 8, 0, 0, self.sysid)
             return True
         if name == "SYS_STATUS":
-            self._each(links, "sys_status", SENSORS, SENSORS, SENSORS, 100, 12600, -1, 100, 0,
+            pct = int(self.battery_remaining_pct)
+            self._each(links, "sys_status", SENSORS, SENSORS, SENSORS, 100, 10800 + 18 * pct, -1, pct, 0,
                        self.bad_packets & 0xFFFF, 0, 0, 0, 0)
             return True
         if name == "EXTENDED_SYS_STATE":

@@ -24,6 +24,7 @@ from typing import Any
 import yaml
 
 from mavp.flightlog import jsonable
+from mavp.sim.faults import FaultSpec, apply_to_configs, process_faults
 from mavp.sim.metrics import compute_metrics
 from mavp.sim.scenario import ResolvedScenario, Scenario, resolve_scenario
 from mavp.zenoh_config import free_tcp_port, peer_config
@@ -73,6 +74,10 @@ class SimRun:
     zenoh_port: int = 0
     mavlink_port: int = 0
     mission_end_s: float | None = None
+    conductor_port: int = 0
+    restarted: set[str] = field(default_factory=set)
+    config_paths: dict[str, Path] = field(default_factory=dict)
+    faults_done: list[dict[str, Any]] = field(default_factory=list)
     mocap_via_ground: bool = True           # False: the bridge feeds the onboard side directly (tests)
     extra_mavlink: tuple[str, ...] = ()     # more bridge links, e.g. a second ground station (tests)
     truth_path: Path | None = None
@@ -102,6 +107,7 @@ class SimRun:
             "initial_swing_rad": list(self.resolved.initial_swing_rad)
             if self.resolved is not None and self.resolved.initial_swing_rad is not None else None,
             "world_starts_with_mission": sc.obstacles_start_with_mission,
+            "params": dict(sc.autopilot_params),
         }
         planner = dict(sc.planner)
         planner.setdefault("workspace", {"min_enu_m": list(sc.workspace.min_m),
@@ -122,6 +128,7 @@ class SimRun:
                            "size_m": list(o.size_m)} for o in sc.obstacles],
             "goal": sc.goal.model_dump(mode="json"), "log_path": str(self.out / "ground.mcap"),
         }
+        apply_to_configs(sc.faults, bridge, onboard)
         paths = {}
         for name, data in (("bridge", bridge), ("onboard", onboard), ("ground", ground)):
             p = cfg_dir / f"{name}.yaml"
@@ -131,6 +138,11 @@ class SimRun:
 
     def _start(self, name: str, args: list[str]) -> Proc:
         log = self.out / f"{name}.out"
+        n = 1
+        while log.exists() and name in self.restarted:  # a restarted process keeps its predecessor's output
+            log = self.out / f"{name}-{n}.out"
+            n += 1
+        self.restarted.add(name)
         fh = log.open("wb")
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         popen = subprocess.Popen([sys.executable, "-m", "mavp.cli", *args], stdout=fh, stderr=subprocess.STDOUT,
@@ -148,7 +160,11 @@ class SimRun:
         sc = self.scenario
         self.out.mkdir(parents=True, exist_ok=True)
         self.zenoh_port, self.mavlink_port = free_tcp_port(), _free_udp_port()
+        if process_faults(sc.faults):  # the conductor's own MAVLink link (a second ground station)
+            self.conductor_port = _free_udp_port()
+            self.extra_mavlink = (*self.extra_mavlink, f"udpout:127.0.0.1:{self.conductor_port}")
         cfg = self._write_configs()
+        self.config_paths = cfg
         self.truth_path = self.out / "truth.json"
         self.wall0 = time.monotonic()
         self._start("ground", ["ground", "--config", str(cfg["ground"]), "--no-view"])
@@ -258,9 +274,17 @@ class SimRun:
             sc.goal.waypoints_m[-1] if sc.goal.kind == "waypoints" else None)
         wall_limit = time.monotonic() + max(600.0, 20 * sc.duration_s)
         last_t = -1.0
+        pending = process_faults(sc.faults)
+        mav = self._conductor_link() if pending else None
+        quiet_until = -math.inf   # no "ended early" verdict while a fault's effect settles
         while True:
             self._check_procs()
             s = state()
+            while pending and s is not None and s.stamp_s >= pending[0].at_s:
+                fault = pending.pop(0)
+                self._carry_out(fault, mav, client)
+                quiet_until = s.stamp_s + (fault.duration_s or 0.0) + 3.0
+                s = state()
             if s is not None and s.stamp_s != last_t:
                 last_t = s.stamp_s
                 if goal is not None:
@@ -273,7 +297,7 @@ class SimRun:
                         break
                 if s.stamp_s >= sc.duration_s:
                     break
-                if s.flight_state in ("landed", "idle", "pilot") and s.stamp_s > t_start + 1.0:
+                if s.flight_state in ("landed", "idle", "pilot") and s.stamp_s > max(t_start + 1.0, quiet_until):
                     self.mission_end_s = s.stamp_s
                     return f"ended early in state {s.flight_state}"
             if time.monotonic() > wall_limit:
@@ -295,6 +319,50 @@ class SimRun:
 
             self._wait("touch-down", landed, 120.0)
         return "completed"
+
+
+    # --- faults carried out by the conductor ------------------------------------------------------
+    def _conductor_link(self) -> Any:
+        from pymavlink import mavutil
+
+        mav = mavutil.mavlink_connection(f"udpin:127.0.0.1:{self.conductor_port}", source_system=250)
+        if mav.wait_heartbeat(timeout=10) is None:
+            raise SimRunError("the conductor's MAVLink link to the bridge saw no HEARTBEAT")
+        return mav
+
+    def _carry_out(self, fault: FaultSpec, mav: Any, client: Any) -> None:
+        from pymavlink import mavutil
+
+        m = mavutil.mavlink
+        t = client.state.stamp_s if client.state is not None else math.nan
+        self.say(f"fault at t = {t:.2f} s: {fault.kind}")
+        self.faults_done.append({"kind": fault.kind, "t_s": t})
+        if fault.kind == "ground_link_lost":
+            self._kill("ground")
+        elif fault.kind == "leave_guided":
+            mav.mav.command_long_send(1, 1, m.MAV_CMD_DO_SET_MODE, 0, m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                      5, 0, 0, 0, 0, 0)  # LOITER, as a pilot's mode switch would
+        elif fault.kind == "onboard_restart":
+            self._kill("onboard")
+            gap = float(fault.duration_s or 0.0)
+            if self.lockstep:  # nobody steps the simulator while the onboard process is down: we do
+                periods = max(1, round(gap * self.scenario.rate_hz))
+                for _ in range(periods):
+                    mav.mav.command_long_send(1, 1, 31010, 0, 1, 0, 0, 0, 0, 0, 0)  # MAV_CMD_USER_1: one period
+                    mav.recv_match(type="COMMAND_ACK", blocking=True, timeout=2.0)
+                    time.sleep(1.0 / self.scenario.rate_hz)  # at about real time
+            else:
+                time.sleep(gap)
+            client.state = None
+            n = sum(1 for f in self.faults_done if f["kind"] == "onboard_restart")
+            self._start("onboard", ["onboard", "--config", str(self.config_paths["onboard"]),   # its own log:
+                                    "--log", str(self.out / f"onboard-restart{n}.mcap")])  # the first stays
+            self._wait("the restarted onboard process", lambda: client.state is not None, 120.0)
+
+    def _kill(self, name: str) -> None:
+        proc = self.procs.pop(name)
+        proc.popen.send_signal(signal.SIGKILL)
+        proc.popen.wait(10)
 
 
 def _json_default(o: Any) -> Any:

@@ -16,6 +16,10 @@ Example::
     failsafe: {}                       # onboard.safety.fsm.FailsafeConfig fields to change
     fidelity: {actuation_lag_s: 0.05}  # sim_bridge.fidelity.FidelityConfig (mismatch, mocap noise, ...)
     end: {hold_at_goal_s: 2.0, land: true}
+    # optional, for the thesis' studies (mavp/eval):
+    initial_swing_max_deg: 10          # random initial swing |theta_l|, |phi_l| < 10 deg at the mission start
+    obstacles_start_with_mission: true # people stand still until the planner takes over
+    random_obstacles: {count: 4, max_speed_m_s: 1.0}   # V-A2: seeded random movers (RandomObstacles)
 
 The run starts when the vehicle hovers at ``start_enu_m`` (the planner took over from the take-off):
 time-to-goal counts from there (thesis V: the time after which the distance to the goal stays < 0.2 m).
@@ -23,15 +27,19 @@ time-to-goal counts from there (thesis V: the time after which the distance to t
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import Field, model_validator
 
 from groundstation.config import GoalProgramConfig, NoGoalProgram
 from mavp.schema import CONFIG_DIR, StrictModel, load_yaml
+from mavp.sim.faults import FaultSpec
 from sim_bridge.fidelity import FidelityConfig
-from sim_bridge.world import ObstacleSpec, Workspace
+from sim_bridge.world import PERSON_SIZE_M, ObstacleSpec, Workspace
 
 SCENARIO_DIR = CONFIG_DIR / "scenarios"
 Vec3 = tuple[float, float, float]
@@ -41,6 +49,20 @@ class EndConfig(StrictModel):
     hold_at_goal_s: float = Field(2.0, ge=0, description="end this long after a point goal is reached [s]")
     land: bool = Field(True, description="land at the end and wait for touch-down")
     land_timeout_s: float = Field(15.0, gt=0, description="simulated seconds allowed for landing")
+
+
+class RandomObstacles(StrictModel):
+    """Seeded random dynamic obstacles (article V-A2: "randomly placed obstacles with randomised velocities
+    <= 1 m/s"). The thesis does not give the generator; ours (the same as ``onboard.planner.scenes``):
+    centres uniform over the workspace floor where the footprint fits, at least ``min_distance_m`` (in x, y)
+    from the start and the goal; speed uniform in [0, ``max_speed_m_s``], heading uniform in [-pi, pi),
+    horizontal; constant velocity, reflected elastically at the workspace walls (a room keeps people in)."""
+
+    count: int = Field(ge=0, le=32, description="number of movers")
+    size_m: Vec3 = Field(default=PERSON_SIZE_M, description="full cuboid dimensions [m]")
+    max_speed_m_s: float = Field(default=1.0, ge=0)
+    min_distance_m: float = Field(default=1.0, ge=0, description="from start and goal, horizontally [m]")
+    name_prefix: str = "mover"
 
 
 class Scenario(StrictModel):
@@ -58,6 +80,18 @@ class Scenario(StrictModel):
     fidelity: FidelityConfig = Field(default_factory=FidelityConfig)
     end: EndConfig = Field(default_factory=EndConfig)
     rate_hz: float = Field(20.0, gt=0, le=100, description="onboard control rate")
+    faults: tuple[FaultSpec, ...] = Field((), description="fault schedule (mavp.sim.faults, SAFETY.md)")
+    autopilot_params: dict[str, float] = Field(
+        default_factory=lambda: {"GUID_TIMEOUT": 0.5},
+        description="simulated autopilot parameters (sim_bridge.params); GUID_TIMEOUT 0.5 s as in "
+                    "deploy/ardupilot/mocap-guided.param")
+    initial_swing_max_deg: float = Field(
+        0.0, ge=0, lt=60, description="random initial swing at the mission start: theta_l, phi_l uniform in "
+        "(-max, max) per seed (article V-A1: < 10 deg); 0: none")
+    obstacles_start_with_mission: bool = Field(
+        False, description="obstacle motion starts when the planner takes over (the thesis' t = 0), "
+        "so obstacle start_s counts from there")
+    random_obstacles: RandomObstacles | None = Field(None, description="seeded random movers, added per seed")
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
@@ -78,6 +112,56 @@ class Scenario(StrictModel):
         if self.failsafe:
             FailsafeConfig.model_validate(self.failsafe)
         return self
+
+
+@dataclass(frozen=True)
+class ResolvedScenario:
+    """A scenario with its per-seed random draws made: what one run flies."""
+
+    scenario: Scenario                        # obstacles include the random movers; random_obstacles None
+    initial_swing_rad: tuple[float, float] | None
+
+    def summary(self) -> dict[str, Any]:
+        return {"initial_swing_rad": self.initial_swing_rad,
+                "obstacles": [o.model_dump(mode="json", exclude_none=True) for o in self.scenario.obstacles]}
+
+
+def resolve_scenario(sc: Scenario, seed: int) -> ResolvedScenario:
+    """Draw the seeded random parts (initial swing, random movers); independent streams per part."""
+    swing = None
+    if sc.initial_swing_max_deg > 0:
+        lim = math.radians(sc.initial_swing_max_deg)
+        a, b = np.random.default_rng([seed, 1]).uniform(-lim, lim, 2)
+        swing = (float(a), float(b))
+    obstacles = sc.obstacles
+    ro = sc.random_obstacles
+    if ro is not None and ro.count > 0:
+        obstacles = obstacles + _random_movers(sc, ro, np.random.default_rng([seed, 2]))
+    return ResolvedScenario(sc.model_copy(update={"obstacles": obstacles, "random_obstacles": None}), swing)
+
+
+def _random_movers(sc: Scenario, ro: RandomObstacles, rng: np.random.Generator) -> tuple[ObstacleSpec, ...]:
+    half = 0.5 * np.asarray(ro.size_m, float)
+    lo, hi = np.asarray(sc.workspace.min_m, float) + half, np.asarray(sc.workspace.max_m, float) - half
+    keep_clear = [np.asarray(sc.start_enu_m[:2], float)]
+    goal = sc.goal.point_m if sc.goal.kind == "point" else None
+    if goal is not None:
+        keep_clear.append(np.asarray(goal[:2], float))
+    out: list[ObstacleSpec] = []
+    for _ in range(10000):
+        if len(out) == ro.count:
+            break
+        p = rng.uniform(lo[:2], hi[:2])
+        if min(float(np.linalg.norm(p - c)) for c in keep_clear) < ro.min_distance_m:
+            continue
+        speed, heading = rng.uniform(0.0, ro.max_speed_m_s), rng.uniform(-math.pi, math.pi)
+        out.append(ObstacleSpec(
+            name=f"{ro.name_prefix}{len(out)}", kind="constant_velocity", size_m=ro.size_m,
+            position_m=(float(p[0]), float(p[1]), float(sc.workspace.min_m[2] + half[2])),
+            velocity_m_s=(speed * math.cos(heading), speed * math.sin(heading), 0.0), bounce=True))
+    else:
+        raise ValueError(f"could not place {ro.count} random obstacles {ro.min_distance_m} m from start/goal")
+    return tuple(out)
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

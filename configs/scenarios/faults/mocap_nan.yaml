@@ -1,0 +1,12 @@
+# Fault injection (SAFETY.md): one mocap frame carries NaN: it is refused and counted, the flight goes on
+name: fault_mocap_nan
+description: "one mocap frame carries NaN: it is refused and counted, the flight goes on"
+duration_s: 16
+start_enu_m: [-1.5, 0.0, 1.0]
+goal: {kind: point, point_m: [1.5, 0.0, 1.0]}
+obstacles:
+  - {name: person1, kind: static, position_m: [0.0, 0.9, 0.9], size_m: [0.5, 0.5, 1.8]}
+end: {hold_at_goal_s: 3.0, land: true}
+failsafe: {}
+faults:
+  - {kind: mocap_nan, at_s: 3.0}

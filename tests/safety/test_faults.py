@@ -1,0 +1,120 @@
+"""Fault injection on `mavp sim` (SAFETY.md): each fault scenario flown by the real three-process stack.
+
+Each run asserts: no collision, no workspace breach, the vehicle ends as SAFETY.md says, and the fault's
+event is in the onboard flight log.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from mavp.flightlog import read_records
+from mavp.sim.run import run_scenario
+from mavp.sim.scenario import SCENARIO_DIR, load_scenario
+
+FAULTS = SCENARIO_DIR / "faults"
+
+
+def _fly(tmp_path: Path, name: str) -> tuple[dict, list[str], list[dict]]:
+    m = run_scenario(load_scenario(FAULTS / f"{name}.yaml"), tmp_path, quiet=True)
+    texts: list[str] = []
+    cycles: list[dict] = []
+    for log in sorted(tmp_path.glob("onboard*.mcap")):
+        for r in read_records(log, topics={"/events", "/onboard/cycle"}):
+            if r.topic == "/events":
+                texts.append(r.data["text"])
+            else:
+                cycles.append(r.data)
+    assert m["collisions"] == 0, m["collision_events"]
+    assert m["workspace_breaches"] == 0
+    assert not str(m["outcome"]).startswith("aborted"), m["outcome"]
+    return m, texts, cycles
+
+
+def _has(texts: list[str], *words: str) -> bool:
+    return any(all(w in t for w in words) for t in texts)
+
+
+def _landed(tmp_path: Path) -> bool:
+    truth = json.loads((tmp_path / "truth.json").read_text())
+    return truth["final"]["pos_enu_m"][2] < 0.05
+
+
+def test_a_short_mocap_dropout_changes_nothing(tmp_path: Path) -> None:
+    m, texts, _ = _fly(tmp_path, "mocap_dropout_0p1s")
+    assert m["reached_goal"] and not _has(texts, "hold")
+
+
+def test_a_half_second_mocap_dropout_holds_level_then_resumes(tmp_path: Path) -> None:
+    m, texts, cycles = _fly(tmp_path, "mocap_dropout_0p5s")
+    assert _has(texts, "->hold", "mocap stale") and _has(texts, "recovered from mocap stale")
+    assert not _has(texts, "->land", "mocap")
+    assert m["reached_goal"]
+    assert all(c["setpoint"] == {"pitch_cmd_rad": 0.0, "roll_cmd_rad": 0.0, "climb_rate_cmd_m_s": 0.0}
+               for c in cycles if c["state"] == "hold")
+
+
+@pytest.mark.parametrize("name", ["mocap_dropout_1s", "mocap_dropout_permanent", "ground_link_lost"])
+def test_a_long_mocap_loss_holds_then_lands(tmp_path: Path, name: str) -> None:
+    _, texts, _ = _fly(tmp_path, name)
+    assert _has(texts, "->hold", "mocap stale") and _has(texts, "->land", "mocap stale")
+    hold = next(i for i, t in enumerate(texts) if "->hold" in t)
+    land = next(i for i, t in enumerate(texts) if "->land" in t)
+    assert hold < land
+    assert _landed(tmp_path)
+
+
+def test_late_mocap_holds_while_late_and_the_flight_resumes(tmp_path: Path) -> None:
+    m, texts, _ = _fly(tmp_path, "mocap_latency_spike")
+    assert _has(texts, "->hold", "mocap stale") and _has(texts, "recovered")
+    assert m["reached_goal"]
+
+
+def test_a_lost_person_track_coasts_without_collision(tmp_path: Path) -> None:
+    m, _, cycles = _fly(tmp_path, "track_lost")
+    assert m["reached_goal"]
+    assert m["min_clearance_m"]["quad"]["static"] > 0.0  # person1 stands still in this scenario
+    # the planner kept the person while the track coasted
+    assert all("person1" in c["plan"]["obstacles_used"] for c in cycles
+               if c.get("plan") and 2.5 <= (c["t_s"] or 0) <= 3.0)
+
+
+def test_a_nan_mocap_frame_is_refused_and_counted(tmp_path: Path) -> None:
+    m, _, _ = _fly(tmp_path, "mocap_nan")
+    assert m["reached_goal"]
+    health = [r.data for r in read_records(tmp_path / "ground.mcap", topics={"/ground/health"})]
+    assert max(h["malformed"] for h in health) >= 1
+
+
+def test_low_battery_lands(tmp_path: Path) -> None:
+    _, texts, _ = _fly(tmp_path, "low_battery")
+    assert _has(texts, "->land", "battery low")
+    assert _landed(tmp_path)
+
+
+def test_planner_overrun_is_counted_and_reported_and_the_flight_goes_on(tmp_path: Path) -> None:
+    m, texts, _ = _fly(tmp_path, "planner_overrun")
+    assert _has(texts, "deadline missed")
+    assert m["loop"]["deadline_misses"] >= 10 and m["reached_goal"]
+
+
+def test_a_restarted_onboard_process_takes_over_and_holds_position(tmp_path: Path) -> None:
+    _, texts, _ = _fly(tmp_path, "onboard_restart")
+    assert _has(texts, "resumed control of an airborne vehicle")
+    restarted = [r.data for r in read_records(tmp_path / "onboard-restart1.mcap", topics={"/onboard/cycle"})]
+    hovering = [c for c in restarted if c["state"] == "hover"]
+    assert len(hovering) > 20 and all(c["setpoint"] is not None for c in hovering)
+    truth = json.loads((tmp_path / "truth.json").read_text())
+    # while the process was down (t = 3..5 s), GUID_TIMEOUT (0.5 s) levelled the vehicle: no runaway
+    gap = [r for r in truth["trajectory"] if 3.6 <= r["t_s"] <= 5.0]
+    assert gap and all(abs(r["u"][0]) < 1e-9 and abs(r["u"][1]) < 1e-9 for r in gap)
+
+
+def test_a_pilot_mode_change_stops_the_setpoint_stream(tmp_path: Path) -> None:
+    _, texts, cycles = _fly(tmp_path, "leave_guided")
+    assert _has(texts, "->pilot", "LOITER")
+    i = next(k for k, c in enumerate(cycles) if c["state"] == "pilot")
+    assert len(cycles) - i > 10 and all(c["setpoint"] is None for c in cycles[i:])
