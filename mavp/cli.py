@@ -38,6 +38,9 @@ def _register() -> None:
     for fn in (arm, takeoff, hold, resume, land):
         app.command(fn.__name__, help=fn.__doc__)(fn)
     from mavp.sim.bench import bench_stack
+    from mavp.sim.soak import soak
+
+    app.command("soak", help=soak.__doc__)(soak)
 
     bench_app.command("stack", help=bench_stack.__doc__)(bench_stack)
     try:

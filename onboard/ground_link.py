@@ -47,6 +47,7 @@ class GroundLink:
     commands: queue.Queue[wire.CommandRequest] = field(default_factory=queue.Queue)
     obstacles: dict[str, wire.ObstacleInfo] = field(default_factory=dict)
     ground_alive: bool = False
+    max_frame_seq: int = -1               # newest mocap frame number received (lock-step handshake)
     ground_lost_at: float = -math.inf     # monotonic time the ground token vanished
     ground_seen_at: float = -math.inf     # monotonic time of the last sign of life
     on_mocap: Callable[[wire.MocapPose], None] | None = None
@@ -87,6 +88,8 @@ class GroundLink:
     # --- inbound -----------------------------------------------------------------------------------
     def _mocap_cb(self, pose: wire.MocapPose) -> None:
         self.counters.mocap_received += 1
+        if pose.frame_seq > self.max_frame_seq:
+            self.max_frame_seq = pose.frame_seq
         if self.on_mocap is not None:
             self.on_mocap(pose)
         try:

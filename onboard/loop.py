@@ -459,14 +459,16 @@ class Onboard:
         deadline = time.monotonic() + 5.0
         while self.link.telemetry().time_boot_s <= before and time.monotonic() < deadline:
             time.sleep(0.0005)
-        self._sim_t = self.link.telemetry().time_boot_s
-        # the period's mocap frames were published before the marker; give Zenoh a moment to deliver
-        wait_until = time.monotonic() + 0.05
-        while time.monotonic() < wait_until:
-            pose = self._last_vehicle_pose
-            if not self.ground.mocap.empty() or (pose is not None and pose.stamp_s >= self._sim_t - 1e-3):
-                break
-            time.sleep(0.0005)
+        tel = self.link.telemetry()
+        self._sim_t = tel.time_boot_s
+        # the period's mocap frames were published before the marker (MOCAP_SEQ says up to which one):
+        # wait until they have come through (the ground station relays them), so that simulated time never
+        # runs ahead of the mocap stream however loaded the machine is
+        wait_until = time.monotonic() + 3.0
+        while self.ground.max_frame_seq < tel.mocap_seq and time.monotonic() < wait_until:
+            time.sleep(0.0002)
+        if self.ground.max_frame_seq < tel.mocap_seq:
+            self._event(f"lock-step: mocap frame {tel.mocap_seq} not delivered within 3 s")
 
     def run(self, stop: threading.Event, duration_s: float | None = None) -> dict[str, Any]:
         worker = threading.Thread(target=self._request_worker, args=(stop,), daemon=True)

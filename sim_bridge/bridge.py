@@ -22,8 +22,10 @@ Clocks
     and is acknowledged with COMMAND_ACK (result ACCEPTED, progress 100) **after** the last of them, so
     a client can wait for that ACK;
   - after every period the bridge publishes the mocap frames of that period, sends the streams due,
-    and ends the period with exactly one ATTITUDE and then one LOCAL_POSITION_NED stamped with the new
-    ``time_boot_ms``: LOCAL_POSITION_NED is the "step done" marker.
+    a NAMED_VALUE_INT ``MOCAP_SEQ`` with the newest published mocap ``frame_seq`` (so a client can wait
+    until that frame has reached it, e.g. through the ground station), and ends the period with exactly
+    one ATTITUDE and then one LOCAL_POSITION_NED stamped with the new ``time_boot_ms``:
+    LOCAL_POSITION_NED is the "step done" marker.
   - while it waits, HEARTBEAT keeps going at 1 Hz of wall time (so clients find and keep the link) and
     every other command (mode, arm, take-off, parameters) is handled at once without advancing time.
 
@@ -124,6 +126,7 @@ class Bridge:
             # so the ground station and tests see the simulator appear and vanish
             self._alive_token: Any = self._zenoh.liveliness().declare_token(alive_key(config.vehicle_name, "bridge"))
         self.steps = 0
+        self.last_mocap_seq = -1
         self.overruns = 0
         self.lockstep_periods = 0
         self.trajectory: list[dict[str, Any]] = []
@@ -175,6 +178,8 @@ class Bridge:
         if self.publisher is not None:
             for fr in frames_due:
                 self.publisher.publish(fr)
+                if fr:
+                    self.last_mocap_seq = max(self.last_mocap_seq, fr[0].frame_seq)
         q = self._q_ned()
         dq = frames.quat_multiply(frames.quat_conjugate(self._q_prev), q)
         if dq[0] < 0:
@@ -287,6 +292,10 @@ class Bridge:
             self.advance(self.config.lockstep_period_s)
             self.lockstep_periods += 1
             self.server.send_streams(self.snapshot(), exclude=LOCKSTEP_MARKERS)
+            # the newest mocap frame published so far, so a lock-step client can wait for it to arrive
+            # (through the ground station) before it computes the next period
+            self.server._each(None, "named_value_int", int(self.plant.t_s * 1000), b"MOCAP_SEQ",
+                              int(self.last_mocap_seq))
             for name in LOCKSTEP_MARKERS:
                 self.server.send_message(name)
         self.server.ack_step(req)

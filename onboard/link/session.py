@@ -159,6 +159,7 @@ class Telemetry:
     vel_ned_m_s: tuple[float, float, float] | None = None
     battery_remaining_pct: int = -1
     time_boot_s: float = 0.0   # the autopilot's clock, from LOCAL_POSITION_NED (the bridge's sim time)
+    mocap_seq: int = -1        # lock-step simulator: the newest mocap frame it has published (NAMED_VALUE_INT)
     statustext: tuple[str, ...] = ()
 
 
@@ -276,6 +277,10 @@ class VehicleSession:
             name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
             with self._lock:
                 self._params[name.rstrip("\x00")] = float(msg.param_value)
+        elif kind == "NAMED_VALUE_INT":
+            name = msg.name if isinstance(msg.name, str) else msg.name.decode(errors="replace")
+            if name.rstrip("\x00") == "MOCAP_SEQ":
+                self._update(mocap_seq=int(msg.value))
         elif kind == "STATUSTEXT":
             self._texts.append(str(msg.text))
             self._update(statustext=tuple(self._texts))

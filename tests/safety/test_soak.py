@@ -1,0 +1,21 @@
+"""The CI version of the soak (issue 8): two simulated minutes among four people walking at random, with
+the goal changing every 20 s; `mavp soak --duration 1800` is the full 30-minute run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mavp.flightlog import read_records
+from mavp.sim.soak import run_soak
+
+
+def test_two_minutes_among_four_people_with_changing_goals(tmp_path: Path) -> None:
+    r = run_soak(tmp_path, duration_s=120.0, people=4, goal_period_s=20.0, seed=1, warmup_s=30.0, quiet=True)
+    assert r["goals_accepted"] >= 5
+    assert r["collisions"] == 0, r["min_clearance_m"]
+    assert r["verdicts"]["memory_flat"], r["rss_mb"]
+    assert r["verdicts"]["log_complete"], r["log"]
+    assert r["verdicts"]["deadline_misses_below_1pct"], r["deadline_miss_pct"]
+    # the log holds every control cycle of the flight
+    cycles = [x for x in read_records(tmp_path / "onboard.mcap", topics={"/onboard/cycle"})]
+    assert len(cycles) >= 0.95 * 120.0 * 20
