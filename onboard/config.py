@@ -48,6 +48,9 @@ class OnboardConfig(StrictModel):
     link_signing_key_hex: str | None = Field(None, description="MAVLink 2 signing key (64 hex chars)")
     log: str | None = "runs/onboard.mcap"
     lockstep: bool = False
+    ekf_origin_lat_lon_alt: tuple[float, float, float] | None = Field(
+        None, description="sent once as SET_GPS_GLOBAL_ORIGIN [deg, deg, m AMSL]: ArduPilot without GPS needs an "
+        "EKF origin before GUIDED works (deploy/ardupilot/mocap-guided.param); None: send nothing")
     inject_planner_overrun: tuple[tuple[float, float, float], ...] = Field(
         (), description="fault injection (tests, `mavp sim` faults): [start_s, end_s, extra_ms] windows on the "
         "mocap clock in which each planner step is delayed by extra_ms")

@@ -439,6 +439,8 @@ class Onboard:
     def open(self, timeout_s: float = 30.0) -> None:
         self.ground.open()
         self.link.open(timeout_s=timeout_s)
+        if self.cfg.ekf_origin_lat_lon_alt is not None:
+            self.link.send_ekf_origin(*self.cfg.ekf_origin_lat_lon_alt)
         try:
             self.link.load_climb_mapping()
         except LinkError as exc:

@@ -359,6 +359,11 @@ class VehicleSession:
         self._send("set_attitude_target_send", time_boot_ms, self.target_system, self.target_component,
                    TYPE_MASK_IGNORE_BODY_RATES, q, 0.0, 0.0, 0.0, thrust)
 
+    def send_ekf_origin(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
+        """SET_GPS_GLOBAL_ORIGIN: the EKF origin a GPS-less ArduPilot needs for mocap-fed GUIDED flight."""
+        self._send("set_gps_global_origin_send", self.target_system, round(lat_deg * 1e7),
+                   round(lon_deg * 1e7), round(alt_m * 1000), int(time.time() * 1e6))
+
     def send_vision_position(self, t_usec: int, pos_enu_m: Any, q_wxyz_body_to_enu: Any) -> None:
         """Mocap for the autopilot's EKF: VISION_POSITION_ESTIMATE in NED with roll/pitch/yaw (FRD)."""
         p = enu_to_ned(pos_enu_m)
