@@ -64,6 +64,8 @@ def ground(
                                                      "configured source.")] = None,
     duration: Annotated[float | None, typer.Option("--duration", min=0.0,
                                                    help="Stop after this many seconds.")] = None,
+    foxglove_port: Annotated[int | None, typer.Option("--foxglove-port", help="Live Foxglove 3D scene on "
+                                                      "ws://127.0.0.1:PORT (0: a free port).")] = None,
 ) -> None:
     """Run the ground station: mocap -> vehicle stream, people list, goal program, status view, log."""
     from rich.console import Console
@@ -95,8 +97,16 @@ def ground(
     session = _open_session(list(cfg.zenoh.listen), list(cfg.zenoh.connect))
     flog = FlightLog(log_path, "ground") if log_path is not None else None
     console = Console()
+    live_scene = None
     try:
         station = GroundStation(cfg, session, log=flog, echo=None if view else typer.echo)
+        if foxglove_port is not None:
+            from groundstation.live import LiveScene
+
+            live_scene = LiveScene(port=foxglove_port)
+            live_scene.start()
+            live_scene.attach(session, cfg.vehicle)
+            typer.echo(f"foxglove: {live_scene.url}")
         with station:
             if view:
                 with Live(station.view.render(), console=console, auto_refresh=False, transient=False) as live:
@@ -109,6 +119,8 @@ def ground(
         typer.echo(f"ground: {exc}", err=True)
         raise typer.Exit(2) from None
     finally:
+        if live_scene is not None:
+            live_scene.stop()
         if flog is not None:
             flog.close()
         session.close()

@@ -8,7 +8,11 @@ Subcommands (each documents its options with ``--help``)::
     mavp goal/arm/takeoff/hold/land   operator commands to a running onboard process
     mavp bridge      the simulated vehicle (SITL-style MAVLink autopilot + physics + emulated mocap)
     mavp bridge-demo the bridge alone, flown by a pymavlink client (take-off, hover, land)
-    mavp bench ...   benchmarks that print figures (planner, estimator)
+    mavp review      a flight report from an onboard log (or a `mavp sim` directory)
+    mavp identify    fit a vehicle's input models from an excitation log and write a vehicle file
+    mavp excite      fly the identification excitation (square waves, climb pulses) in GUIDED
+    mavp soak        a long lock-step flight among people: memory, deadlines, log, safety
+    mavp bench ...   benchmarks that print figures (planner, estimator, stack)
 """
 
 from __future__ import annotations
@@ -37,7 +41,14 @@ def _register() -> None:
     app.command("goal", help=goal.__doc__, context_settings=GOAL_CONTEXT_SETTINGS)(goal)
     for fn in (arm, takeoff, hold, resume, land):
         app.command(fn.__name__, help=fn.__doc__)(fn)
+    from mavp.review.cli import review
+    from onboard.identify.cli import excite, identify
+
+    app.command("identify", help=identify.__doc__)(identify)
+    app.command("excite", help=excite.__doc__)(excite)
     from mavp.sim.bench import bench_stack
+
+    app.command("review", help=review.__doc__)(review)
     from mavp.sim.soak import soak
 
     app.command("soak", help=soak.__doc__)(soak)

@@ -43,6 +43,7 @@ from onboard.planner.config import load_planner_config
 from onboard.planner.planner import Planner
 from onboard.planner.types import ObstacleEstimate, PlanResult, Setpoint
 from onboard.safety.fsm import Command, Decision, FlightState, FlightStateMachine, Inputs, Request, SetpointSource
+from onboard.scene import SceneLogger, log_event
 
 MAV_CMD_USER_1 = 31010
 DEFAULT_PERSON_SIZE_M = (0.5, 0.5, 1.8)
@@ -97,6 +98,7 @@ class Onboard:
                                  validate_goal=self._validate_goal)
         self.ground.on_mocap = self._forward_mocap
         self.log = FlightLog(config.log, "onboard") if config.log else None
+        self.scene = SceneLogger(self.log, pcfg, self.vehicle)  # Foxglove 3D scene at 10 Hz (no-op without a log)
         self.stats = LoopStats()
         self.period_s = 1.0 / config.rate_hz
         self.goal: np.ndarray | None = None
@@ -243,6 +245,7 @@ class Onboard:
         self.ground.event(now, text)
         if self.log is not None:
             self.log.record("/events", {"t_s": now, "source": "onboard", "text": text})
+            log_event(self.log, now, "onboard", text)
 
     def _obstacles(self, now: float) -> list[ObstacleEstimate]:
         info = self.ground.obstacle_info()
@@ -414,7 +417,10 @@ class Onboard:
                    sp: Setpoint | None, loop_ms: float, latency_ms: float, mode: str) -> None:
         if self.log is None:
             return
+        tel = self.link.telemetry()
         rec: dict[str, Any] = {
+            "autopilot_attitude_ned_rad": tel.attitude_ned_rad if tel.heartbeat_t_s > -math.inf else None,
+            "autopilot_vel_ned_m_s": tel.vel_ned_m_s,
             "t_s": now, "wall_unix_s": time.time(), "state": d.state.value, "setpoint_source": d.setpoint.value,
             "autopilot_mode": mode, "loop_ms": loop_ms, "latency_ms": latency_ms,
             "deadline_misses": self.stats.deadline_misses,
@@ -434,6 +440,8 @@ class Onboard:
                            "quad_enu_m": plan.x_traj[:, 6:9], "payload_enu_m": plan.payload_traj,
                            "obstacles_used": list(plan.obstacles_used)}
         self.log.record("/onboard/cycle", rec)
+        self.scene(now, est, plan, self._obstacles(now) if now is not None else [], self.goal,
+                   self._last_vehicle_pose)
 
     # --- main ------------------------------------------------------------------------------------------
     def open(self, timeout_s: float = 30.0) -> None:
