@@ -20,6 +20,11 @@ limits:
 workspace:                  # Section IV-B: 6.0 x 3.0 x 2.6 m, origin at the floor centre, ENU [m]
   min_enu_m: [-3.0, -1.5, 0.0]
   max_enu_m: [3.0, 1.5, 2.6]
+  body_margin: false        # ours: true shrinks the box by each body's radius (quadrotor 0.15 m, payload 0.09 m);
+                            # off: in this 3 m wide room it slowed the head-on swap from 4.5 s to 7-9 s
+  tracking_margin_m: 0.05   # ours: plans keep 5 cm off the walls, floor and ceiling: the potential field pushes a
+                            # plan onto a bound, and riding it left no room for tracking error (crossing
+                            # scenario: a workspace breach at the 2.6 m ceiling). Physical violations: without it
 obstacles:
   slots: 8                  # fixed slot count: the problem never changes shape (V-A2 used up to 8)
   detection_range_m: 3.5    # Table II
@@ -34,11 +39,13 @@ steering:
 solver:
   method: rti               # Gauss-Newton RTI on a structured QP (HPIPM); "ipopt" is the reference
   max_iterations: 1         # SQP iterations per control period (1: real-time iteration)
+  refine_iterations: 1      # one more SQP iteration when the RTI plan still needs slack > 1e-4 (planning violation)
   tolerance: 1.0e-6
   time_budget_s: null       # per-solve budget [s]; null: none
-  qp_mode: speed             # HPIPM mode; measured fastest here (see docs in onboard/planner/bench.py)
+  qp_backend: hpipm         # HPIPM called directly (onboard/planner/hpipm.py); "casadi": casadi's conic interface
+  qp_mode: balance          # HPIPM mode: ~10 IPM iterations, at most ~18 on 27 hard 8-person QPs (speed: 12, up to 61)
   qp_retry_mode: robust     # a failed QP is retried once in this mode before the solve counts as failed
-  qp_mu0: 1.0e4             # initial barrier ~ the slack price: 7 IPM iterations instead of 17
+  qp_mu0: 1.0e3             # initial barrier: fewest iterations of 1e1..1e5 on the same 27 QPs (direct backend)
   qp_tolerance: 1.0e-6
   qp_max_iterations: 50
   qp_inf: 1.0e4             # moderate "infinite" bound (HPIPM stalls on 1e9-sized ones)

@@ -16,6 +16,8 @@ JSON output (``--json FILE``), a stable interface (schema ``mavp.bench.planner/1
         "startup_s": float,            # Planner construction, first in this process (may compile)
         "startup_cached_s": float,     # Planner construction again (cached build)
         "solve_time_ms": {"median", "p99", "max", "mean"},
+        "solve_cpu_ms": {"median", "p99", "max", "mean"},   # the solving thread's CPU time: robust to a
+                                                             # machine loaded by other processes
         "iterations": {"median", "max"},
         "failures": int,               # FALLBACK or NO_PLAN results
         "planning_violations": int,    # plans needing slack > 1e-4 anywhere
@@ -57,6 +59,7 @@ SETTLE_S = 1.0  # stop an episode after this long within the goal radius
 @dataclass
 class Episode:
     solve_ms: list[float] = field(default_factory=list)
+    cpu_ms: list[float] = field(default_factory=list)
     iterations: list[int] = field(default_factory=list)
     failures: int = 0
     planning_violations: int = 0
@@ -78,7 +81,9 @@ def run_episode(planner: Planner, scene: Scene, vehicle: VehicleParams, t_max_s:
     planner.reset()
     for k in range(round(t_max_s / dt)):
         obs = scene.obstacles()
+        c0 = time.thread_time()
         res = planner.solve(x, scene.goal, obs)
+        ep.cpu_ms.append((time.thread_time() - c0) * 1e3)
         ep.solve_ms.append(res.solve_time_s * 1e3)
         ep.iterations.append(res.iterations)
         ep.failures += not res.status.fresh
@@ -167,6 +172,7 @@ def run_case(base: PlannerConfig, vehicle: VehicleParams, scene_name: str, horiz
         "scene": scene_name, "horizon": horizon, "obstacles": n_obstacles if scene_name == "random" else 1,
         "runs": runs, "startup_s": startup, "startup_cached_s": startup_cached,
         "solve_time_ms": _stats([t for e in eps for t in e.solve_ms]),
+        "solve_cpu_ms": _stats([t for e in eps for t in e.cpu_ms]),
         "iterations": {"median": float(np.median([i for e in eps for i in e.iterations])),
                        "max": int(max(i for e in eps for i in e.iterations))},
         "failures": sum(e.failures for e in eps),
@@ -207,11 +213,11 @@ def _row(c: dict[str, Any]) -> str:
             f"{c['physical_violations']:4d} {c['collisions']:4d} {c['workspace_breaches']:4d} | "
             f"{c['time_to_goal_s']['median']:5.2f} {ref_ttg} {ratio} | {c['min_clearance_m']:5.2f} "
             f"{(ref['min_clearance_m'] if ref else float('nan')):5.2f} | {gaps} | {ref_ms} | "
-            f"{c['startup_cached_s']:5.2f}")
+            f"{c['startup_cached_s']:5.2f} | {c['solve_cpu_ms']['median']:6.2f} {c['solve_cpu_ms']['p99']:6.2f}")
 
 
 HEADER = ("scene      N   K | solve ms: med    p99    max | iter | fail plan phys coll wksp | "
-          "t_goal  ipopt ratio | clear ipopt | gap%: med/p90 | ipopt ms | start s")
+          "t_goal  ipopt ratio | clear ipopt | gap%: med/p90 | ipopt ms | start s | cpu ms: med p99")
 
 
 def bench_planner(

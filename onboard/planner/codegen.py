@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 CFLAGS = ("-O3", "-fPIC", "-shared")
 
@@ -49,35 +50,87 @@ def _progress(stop: threading.Event, what: str, t0: float) -> None:
         print(f"  ... still compiling {what} ({time.monotonic() - t0:.0f} s)", file=sys.stderr, flush=True)
 
 
+def build_shared(source: str | bytes, tag: str, extra_flags: Sequence[str] = (), progress: bool = True,
+                 compiler: str = "gcc") -> Path:
+    """The path of a cached (or freshly built) gcc -O3 shared library made of C ``source``."""
+    text = source.encode() if isinstance(source, str) else source
+    flags = (*CFLAGS, *extra_flags)
+    h = hashlib.sha256(text + " ".join((compiler, *flags, ca.__version__)).encode()).hexdigest()[:16]
+    lib = cache_dir() / f"mavp_{tag}_{h}.so"
+    if lib.exists():
+        return lib
+    if shutil.which(compiler) is None:
+        raise CompileError(f"compiler {compiler!r} not found; set solver.compile false")
+    t0 = time.monotonic()
+    if progress:
+        print(f"planner: first build of {tag} ({len(text) // 1024} kB of C) -> {lib}", file=sys.stderr, flush=True)
+    stop = threading.Event()
+    th = threading.Thread(target=_progress, args=(stop, tag, t0), daemon=True)
+    if progress:
+        th.start()
+    with tempfile.TemporaryDirectory(prefix="mavp_cg_") as tmp:
+        src = Path(tmp) / f"mavp_{tag}.c"
+        src.write_bytes(text)
+        tmp_lib = Path(tmp) / lib.name
+        try:
+            # the library flags go after the source so the linker resolves its symbols from them
+            cmd = [compiler, *CFLAGS, str(src), "-o", str(tmp_lib), *extra_flags, "-lm"]
+            res = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        finally:
+            stop.set()
+        if res.returncode != 0:
+            raise CompileError(f"{compiler} failed on {src.name}:\n{res.stderr[-4000:]}")
+        shutil.move(str(tmp_lib), str(lib.with_suffix(".tmp")))
+        os.replace(lib.with_suffix(".tmp"), lib)
+    if progress:
+        print(f"planner: built {tag} in {time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
+    return lib
+
+
 def compile_functions(functions: Sequence[ca.Function], tag: str, progress: bool = True,
                       compiler: str = "gcc") -> list[ca.Function]:
     """Return the functions loaded from a cached (or freshly built) gcc -O3 shared library."""
     with tempfile.TemporaryDirectory(prefix="mavp_cg_") as tmp:
-        src = _generate(functions, "mavp_" + tag, Path(tmp))
-        text = src.read_bytes()
-        h = hashlib.sha256(text + " ".join((compiler, *CFLAGS, ca.__version__)).encode()).hexdigest()[:16]
-        lib = cache_dir() / f"mavp_{tag}_{h}.so"
-        if not lib.exists():
-            if shutil.which(compiler) is None:
-                raise CompileError(f"compiler {compiler!r} not found; set solver.compile false")
-            t0 = time.monotonic()
-            if progress:
-                print(f"planner: first build of {tag} ({len(text) // 1024} kB of C) -> {lib}",
-                      file=sys.stderr, flush=True)
-            stop = threading.Event()
-            th = threading.Thread(target=_progress, args=(stop, tag, t0), daemon=True)
-            if progress:
-                th.start()
-            tmp_lib = Path(tmp) / lib.name
-            try:
-                res = subprocess.run([compiler, *CFLAGS, str(src), "-o", str(tmp_lib), "-lm"],
-                                     capture_output=True, text=True, check=False)
-            finally:
-                stop.set()
-            if res.returncode != 0:
-                raise CompileError(f"{compiler} failed on {src.name}:\n{res.stderr[-4000:]}")
-            shutil.move(str(tmp_lib), str(lib.with_suffix(".tmp")))
-            os.replace(lib.with_suffix(".tmp"), lib)
-            if progress:
-                print(f"planner: built {tag} in {time.monotonic() - t0:.1f} s", file=sys.stderr, flush=True)
+        text = _generate(functions, "mavp_" + tag, Path(tmp)).read_bytes()
+    lib = build_shared(text, tag, progress=progress, compiler=compiler)
     return [ca.external(f.name(), str(lib)) for f in functions]
+
+
+class NumpyCall:
+    """Call a casadi Function on numpy arrays through its zero-copy buffer interface.
+
+    ``f(*args)`` with numpy arguments converts each output from a DM (~0.1 ms per 10k entries here, more than
+    the compiled function itself); this keeps one column-major buffer per input and output, fills the inputs,
+    evaluates in place and returns the outputs as numpy arrays (copies, shaped as casadi's)."""
+
+    def __init__(self, f: ca.Function) -> None:
+        self.f = f
+        self._buf, self._eval = f.buffer()
+        self._in = [np.zeros(f.numel_in(i)) for i in range(f.n_in())]
+        for i in range(f.n_in()):
+            if not f.sparsity_in(i).is_dense():
+                raise ValueError(f"{f.name()}: input {f.name_in(i)} is sparse; NumpyCall needs dense inputs")
+            self._buf.set_arg(i, memoryview(self._in[i].data))
+        self._out, self._shape, self._scatter = [], [], []
+        for i in range(f.n_out()):
+            sp = f.sparsity_out(i)
+            self._out.append(np.zeros(sp.nnz()))
+            self._shape.append((sp.size1(), sp.size2()))
+            self._scatter.append(None if sp.is_dense() else (np.array(sp.row()), np.array(sp.get_col())))
+            self._buf.set_res(i, memoryview(self._out[i].data))
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        for buf, a, i in zip(self._in, args, range(len(self._in)), strict=True):
+            a = np.asarray(a, float)
+            rows, cols = self.f.size1_in(i), self.f.size2_in(i)
+            buf.reshape(cols, rows)[:] = a.reshape(rows, cols).T
+        self._eval()
+        res = []
+        for out, (r, c), sc in zip(self._out, self._shape, self._scatter, strict=True):
+            if sc is None:
+                res.append(out.reshape(c, r).T.copy())
+            else:
+                d = np.zeros((r, c))
+                d[sc[0], sc[1]] = out
+                res.append(d)
+        return res

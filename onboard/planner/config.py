@@ -50,6 +50,15 @@ class Workspace(StrictModel):
 
     min_enu_m: tuple[float, float, float] = (-3.0, -1.5, 0.0)
     max_enu_m: tuple[float, float, float] = (3.0, 1.5, 2.6)
+    body_margin: bool = Field(
+        default=False, description="shrink the box by each body's radius (quadrotor for p_q, payload for p_l; "
+        "vehicle file), so bodies, not only centres (eq 38-39), stay inside. Off by default: in the thesis' "
+        "3 m wide room, whose width S_e (1.4 m semi-axis) already spans, it slowed the head-on swap from "
+        "4.5 s to 7-9 s")
+    tracking_margin_m: float = Field(
+        default=0.05, ge=0, description="plans keep the bodies this much further inside: the potential field "
+        "pushes a plan onto a wall or the ceiling, and a plan riding a bound leaves no room for the plant's "
+        "tracking error. The physical violation (measured state, III-A.2) is judged without it")
 
     @model_validator(mode="after")
     def _ordered(self) -> Workspace:
@@ -87,12 +96,18 @@ class Solver(StrictModel):
 
     method: SolverMethod = SolverMethod.RTI
     max_iterations: int = Field(default=1, ge=1, description="SQP iterations per solve (1: RTI)")
+    refine_iterations: int = Field(
+        default=1, ge=0, description="extra SQP iterations from the plan just found (same state) while the "
+        "plan (its rollout) still needs slack > 1e-4 and the time budget allows; 0: off")
     tolerance: float = Field(default=1e-6, gt=0, description="step/KKT tolerance for 'converged'")
     time_budget_s: float | None = Field(default=None, gt=0, description="default per-solve budget")
-    qp_mode: Literal["speed_abs", "speed", "balance", "robust"] = "speed"
+    qp_backend: Literal["hpipm", "casadi"] = Field(
+        default="hpipm", description="hpipm: HPIPM called directly (one workspace, masked one-sided rows, empty "
+        "slots' rows dropped); casadi: casadi's conic('hpipm') interface (the cross-check)")
+    qp_mode: Literal["speed_abs", "speed", "balance", "robust"] = "balance"
     qp_retry_mode: Literal["speed_abs", "speed", "balance", "robust", "none"] = Field(
         default="robust", description="HPIPM mode of a second attempt when the first QP fails")
-    qp_mu0: float = Field(default=1.0e4, gt=0, description="HPIPM initial barrier (~ slack weight)")
+    qp_mu0: float = Field(default=1.0e3, gt=0, description="HPIPM initial barrier")
     qp_tolerance: float = Field(default=1e-6, gt=0, description="HPIPM residual tolerances")
     qp_max_iterations: int = Field(default=50, ge=1)
     qp_inf: float = Field(default=1.0e4, gt=0, description="'infinite' QP bound (moderate for HPIPM)")

@@ -4,7 +4,8 @@ Every :meth:`Planner.solve`
 
 1. builds the stage parameters (goal, normaliser, predicted obstacles in range, steering direction);
 2. warm-starts the method from the time-shifted previous solution (primal and, for IPOPT, dual);
-3. runs the method within the time budget;
+3. runs the method within the time budget; with ``solver.refine_iterations`` it takes further SQP
+   iterations from the new plan (same state) while that plan still needs slack (a planning violation);
 4. turns its inputs into the returned plan by a rollout through the planner's model F, so the plan's
    states obey the dynamics exactly, and prices the slack that plan needs (planning violation);
 5. on failure returns the shifted previous plan (or, with none, a hold rollout), flagged, and counts
@@ -26,6 +27,7 @@ import numpy as np
 from onboard.model.layout import NU, NX, POS
 from onboard.model.params import VehicleParams
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
+from onboard.planner.codegen import NumpyCall
 from onboard.planner.config import PlannerConfig, SolverMethod
 from onboard.planner.nlp import IpoptMethod
 from onboard.planner.problem import NS, PlannerProblem, StageParameters
@@ -71,6 +73,7 @@ class Planner:
         self.vehicle = vehicle
         self.problem = PlannerProblem(config, vehicle)
         self.method = make_method(self.problem, method, progress)
+        self._assess_np = NumpyCall(self.problem.assess)  # after make_method: it may swap in a compiled one
         self._prev: Iterate | None = None
         self._prev_U: np.ndarray | None = None
         self._failures = 0
@@ -144,21 +147,21 @@ class Planner:
         """The plan made of U: rollout, slack it needs (column 0: the measured state), objective."""
         pr = self.problem
         P = sp.P if sp is not None else np.zeros((pr.np, pr.N + 1))
-        X, G, J0, defect, PL = pr.assess(x0, U, X_it if X_it is not None else np.zeros((NX, pr.N + 1)),
-                                         P, pr.pv)
-        S = pr.slack_from_g(np.asarray(G, float))
+        X, G, J0, defect, PL = self._assess_np(x0, U, X_it if X_it is not None else np.zeros((NX, pr.N + 1)),
+                                               P, pr.pv)
+        S = pr.slack_from_g(G)
+        S[:, 0] = pr.slack_from_g(G[:, :1], physical=True)[:, 0]  # the measured state: the room, no margin
         w_slack = float(P[pr.layout.w_slack, 0])
-        J = float(J0) + w_slack * float(S[:, 1:].sum())
-        return _Assessed(np.asarray(X, float), S, J, float(defect) if X_it is not None else 0.0,
-                         np.asarray(PL, float))
+        J = float(J0[0, 0]) + w_slack * float(S[:, 1:].sum())
+        return _Assessed(X, S, J, float(defect[0, 0]) if X_it is not None else 0.0, PL)
 
     def _result(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, guess: Iterate,
                 budget: float | None, t0: float) -> PlanResult:
         pr = self.problem
         status: PlanStatus
         if raw.ok:
+            raw, a = self._refine(x0, sp, raw, budget, t0)
             U = raw.iterate.U
-            a = self._assess(x0, U, raw.iterate.X, sp)
             elapsed = time.perf_counter() - t0
             over = budget is not None and elapsed > budget
             status = PlanStatus.CONVERGED if raw.converged else PlanStatus.ITERATE
@@ -191,6 +194,32 @@ class Planner:
             solve_time_s=time.perf_counter() - t0, max_slack=float(np.max(a.S[:, 1:])),
             physical_violation=physical, consecutive_failures=self._failures, cost=a.J,
             max_defect=a.defect, obstacles_used=sp.used, obstacles_dropped=sp.dropped, message=raw.message)
+
+    def _refine(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, budget: float | None,
+                t0: float) -> tuple[RawOutcome, _Assessed]:
+        """``solver.refine_iterations``: while the plan's rollout needs slack (a planning violation, e.g. the
+        millimetres one RTI step leaves on an active constraint), take another SQP iteration from it at the
+        same state, if the budget allows; keep the better plan (by objective, slack priced in)."""
+        a = self._assess(x0, raw.iterate.U, raw.iterate.X, sp)
+        iterations = raw.iterations
+        for _ in range(self.config.solver.refine_iterations):
+            if float(np.max(a.S[:, 1:])) <= SLACK_TOL:
+                break
+            left = None if budget is None else budget - (time.perf_counter() - t0)
+            if left is not None and left < 0.5 * (time.perf_counter() - t0):
+                break
+            more = self.method.solve(x0, sp.P, raw.iterate, left)
+            if not more.ok:
+                break
+            iterations += more.iterations
+            b = self._assess(x0, more.iterate.U, more.iterate.X, sp)
+            if b.J > a.J:
+                break
+            raw, a = more, b
+        if iterations != raw.iterations:
+            raw = RawOutcome(iterate=raw.iterate, ok=raw.ok, converged=raw.converged, out_of_time=raw.out_of_time,
+                             iterations=iterations, message=f"{raw.message}, refined")
+        return raw, a
 
     @staticmethod
     def _shift_u(U: np.ndarray) -> np.ndarray:

@@ -25,7 +25,8 @@ Constraints for k = 1..N (x_0 is given; its slack s_0 is the *physical* violatio
 
     x_{k+1} = F(x_k, u_k)                  RK2 of the one model (eq 34)
     a_j d_o(p_b, S_o,j) + (1 - a_j) + s_c >= 0    quadrotor, payload, cable CPA, every slot j (eq 37)
-    W_min <= p_q +- s_q,  p_l +- s_l <= W_max   (two rows per axis, eq 38-39)
+    W_min + r <= p_q +- s_q,  p_l +- s_l <= W_max - r   (two rows per axis, eq 38-39; r the body's
+                                 radius with workspace.body_margin, else 0, plus workspace.tracking_margin_m)
     x_min <= x_k <= x_max,  u_min <= u_k <= u_max,  s_k >= 0   (eq 35-36)
 
 a_j in {0, 1} switches a slot on or off by parameter, so the problem keeps its shape at run time.
@@ -119,9 +120,17 @@ class PlannerProblem:
         self.x_ub, self.x_lb = x_ub, -x_ub
         ws = config.workspace
         wmin, wmax = np.array(ws.min_enu_m), np.array(ws.max_enu_m)
-        self.g_lb = np.concatenate([np.zeros(3 * self.K), wmin, np.full(3, -np.inf), wmin, np.full(3, -np.inf)])
-        self.g_ub = np.concatenate([np.full(3 * self.K, np.inf), np.full(3, np.inf), wmax,
-                                    np.full(3, np.inf), wmax])
+        r_q, r_l = (vehicle.quad_radius_m, vehicle.payload_radius_m) if ws.body_margin else (0.0, 0.0)
+        if np.any(wmax - wmin <= 2 * (max(r_q, r_l) + ws.tracking_margin_m)):
+            raise ValueError(f"workspace {ws.min_enu_m}..{ws.max_enu_m} too small for the body radii and margin")
+        self.g_lb, self.g_ub = self._bounds(wmin, wmax, r_q + ws.tracking_margin_m, r_l + ws.tracking_margin_m)
+        self.g_lb_phys, self.g_ub_phys = self._bounds(wmin, wmax, r_q, r_l)
+
+    def _bounds(self, wmin: np.ndarray, wmax: np.ndarray, r_q: float, r_l: float) -> tuple[np.ndarray, np.ndarray]:
+        lb = np.concatenate([np.zeros(3 * self.K), wmin + r_q, np.full(3, -np.inf), wmin + r_l, np.full(3, -np.inf)])
+        ub = np.concatenate([np.full(3 * self.K, np.inf), np.full(3, np.inf), wmax - r_q, np.full(3, np.inf),
+                             wmax - r_l])
+        return lb, ub
 
     # --- symbolic problem pieces -----------------------------------------------------------------
     @cached_property
@@ -230,11 +239,13 @@ class PlannerProblem:
                            ["x0", "U", "X_it", "P", "pv"], ["X", "G", "J0", "defect", "PL"])
 
     # --- numeric helpers -------------------------------------------------------------------------
-    def slack_from_g(self, G: np.ndarray) -> np.ndarray:
-        """The least slacks [s_c, s_q, s_l] (3, n) that make constraint columns G (n_g, n) hold."""
+    def slack_from_g(self, G: np.ndarray, physical: bool = False) -> np.ndarray:
+        """The least slacks [s_c, s_q, s_l] (3, n) that make constraint columns G (n_g, n) hold; ``physical``:
+        against the workspace without the tracking margin (the measured state's test, III-A.2)."""
         K3 = 3 * self.K
         s_c = np.maximum(0.0, -np.min(G[:K3], axis=0)) if self.K else np.zeros(G.shape[1])
-        lo, hi = self.g_lb[K3:, None], self.g_ub[K3:, None]
+        g_lb, g_ub = (self.g_lb_phys, self.g_ub_phys) if physical else (self.g_lb, self.g_ub)
+        lo, hi = g_lb[K3:, None], g_ub[K3:, None]
         with np.errstate(invalid="ignore"):
             viol = np.maximum(np.nan_to_num(lo - G[K3:], neginf=0.0), np.nan_to_num(G[K3:] - hi, neginf=0.0))
         return np.stack([s_c, np.maximum(0.0, viol[:6].max(axis=0)), np.maximum(0.0, viol[6:].max(axis=0))])
@@ -242,7 +253,7 @@ class PlannerProblem:
     def stage0_slack(self, x0: np.ndarray, P: np.ndarray) -> np.ndarray:
         """[s_c, s_q, s_l] the measured state needs: > 0 means a physical violation (III-A.2)."""
         g = np.asarray(self.path_constraints(x0, np.zeros(NS), P[:, 0], self.pv), float)
-        return self.slack_from_g(g)[:, 0]
+        return self.slack_from_g(g, physical=True)[:, 0]
 
     def state_bound_violation(self, x: np.ndarray) -> float:
         """How far a state lies outside the state bounds (eq 35), 0 inside."""

@@ -12,6 +12,10 @@ Around the (shifted) iterate (x̄, ū) every stage is linearised (Diehl's RTI, t
   controls, which casadi's HPIPM interface requires; and x_0 is no variable at all (nx_0 = 0).
 
 QP variables per stage: stage 0 [du_0, s_1]; stage 1..N-1 [dx_k, du_k, s_{k+1}]; stage N [dx_N].
+The QP is solved by HPIPM, either called directly (``solver.qp_backend: hpipm``, :mod:`onboard.planner.hpipm`:
+one persistent workspace, bounds only where finite, one-sided rows masked, empty obstacle slots' rows
+dropped, the linearisation handed over as dense per-stage blocks through casadi's zero-copy buffers) or
+through casadi's ``conic('hpipm')`` (``casadi``, kept as the cross-check; a test compares the two steps).
 The per-stage linearisation is one SX function mapped over the horizon in an MX function, so its size
 does not grow with N; with ``solver.compile`` the whole linearisation (and the plan assessment) is
 generated as C, compiled with gcc -O3 and cached on disk (:mod:`onboard.planner.codegen`): a few seconds
@@ -29,8 +33,9 @@ import numpy as np
 from onboard.model.layout import NU, NX
 from onboard.model.params import N_PARAMS
 from onboard.planner.base import Iterate, RawOutcome
-from onboard.planner.codegen import compile_functions
-from onboard.planner.problem import NS, PlannerProblem
+from onboard.planner.codegen import NumpyCall, compile_functions
+from onboard.planner.hpipm import StructuredQp
+from onboard.planner.problem import NS, SLOT_FIELDS, PlannerProblem
 
 NV = NU + NS  # controls of a QP stage: input step and next stage's slacks
 
@@ -46,12 +51,19 @@ class RtiMethod:
         self.problem = pr = problem
         N, K = pr.N, pr.K
         self.cfg = pr.config.solver
+        self.direct = self.cfg.qp_backend == "hpipm"
         self._stage, self._term = self._stage_functions()
-        self._build_qp_functions(N)
+        if self.direct:
+            self._build_block_function(N)
+            self._build_direct_qp(progress)
+        else:
+            self._build_qp_functions(N)
         if self.cfg.compile:  # the whole linearisation (stage functions, map, assembly) and the assessment
-            self.lin, assess = compile_functions([self.lin, pr.assess], tag=f"rti_N{N}_K{K}",
+            self.lin, assess = compile_functions([self.lin, pr.assess],
+                                                 tag=f"rti{'b' if self.direct else ''}_N{N}_K{K}",
                                                  progress=progress)
             pr.assess = assess  # type: ignore[misc]  # same function, compiled
+        self._lin_np = NumpyCall(self.lin) if self.direct else None
         nz_stage = NX + NV
         # index maps from the QP primal vector into X (16, N+1), U (3, N), S (3, N+1)
         self.n_y = NV + (N - 1) * nz_stage + NX
@@ -153,6 +165,82 @@ class RtiMethod:
         self.qp = self._qp_solver(self.cfg.qp_mode)
         self.qp_retry = None if self.cfg.qp_retry_mode == "none" else self._qp_solver(self.cfg.qp_retry_mode)
 
+    # --- direct HPIPM: the linearisation as per-stage dense blocks -----------------------------------
+    def _build_block_function(self, N: int) -> None:
+        """lin(X, U, P, pv) -> one flat vector holding, stage after stage (column-major blocks), HPIPM's
+        A, B, b, Q, S, R, q, r, C, D, lg, ug, lbx, ubx, lbu, ubu of :mod:`onboard.planner.hpipm`, and the
+        cost; ``self._blocks`` maps each name to its slice and per-stage shape."""
+        pr, inf = self.problem, self.cfg.qp_inf
+        Xb, Ub = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
+        P, pv = ca.MX.sym("P", pr.np, N + 1), ca.MX.sym("pv", N_PARAMS)
+        H, q, Md, b, Mg, g, c = self._stage.map(N)(Xb[:, :N], Ub, Xb[:, 1:], P[:, :N], P[:, 1:], pv)
+        Ht, qt, ct = self._term(Xb[:, N], P[:, N], pv)
+        nz = NX + NV
+
+        def cols(M: ca.MX, lo: int, hi: int) -> ca.MX:  # columns lo:hi of every stage's block
+            return ca.horzcat(*[M[:, k * nz + lo:k * nz + hi] for k in range(N)])
+
+        self.idxbx = np.nonzero(np.isfinite(pr.x_ub) | np.isfinite(pr.x_lb))[0].astype(np.int32)
+        ix = [int(i) for i in self.idxbx]
+        lbg = ca.DM(np.where(np.isfinite(pr.g_lb), pr.g_lb, -inf))
+        ubg = ca.DM(np.where(np.isfinite(pr.g_ub), pr.g_ub, inf))
+        parts = {
+            "A": cols(Md, 0, NX), "B": cols(Md, NX, nz), "b": b,
+            "Q": ca.horzcat(ca.horzcat(*[H[:NX, k * nz:k * nz + NX] for k in range(N)]), Ht),
+            "S": ca.horzcat(*[H[NX:, k * nz:k * nz + NX] for k in range(N)]),
+            "R": ca.horzcat(*[H[NX:, k * nz + NX:(k + 1) * nz] for k in range(N)]),
+            "q": ca.horzcat(q[:NX, :], qt), "r": q[NX:, :],
+            "C": cols(Mg, 0, NX), "D": cols(Mg, NX, nz),
+            "lg": ca.repmat(lbg, 1, N) - g, "ug": ca.repmat(ubg, 1, N) - g,
+            "lbx": ca.repmat(ca.DM(pr.x_lb[ix]), 1, N + 1) - Xb[ix, :],
+            "ubx": ca.repmat(ca.DM(pr.x_ub[ix]), 1, N + 1) - Xb[ix, :],
+            "lbu": ca.vertcat(ca.repmat(ca.DM(pr.u_lb), 1, N) - Ub, ca.DM.zeros(NS, N)),
+            "ubu": ca.vertcat(ca.repmat(ca.DM(pr.u_ub), 1, N) - Ub, ca.DM.ones(NS, N) * inf),
+            "cost": ca.sum2(c) + ct,
+        }
+        self._blocks: dict[str, slice] = {}
+        off = 0
+        for name, M in parts.items():
+            self._blocks[name] = slice(off, off + M.numel())
+            off += M.numel()
+        flat = ca.densify(ca.vertcat(*[ca.vec(M) for M in parts.values()]))  # dense: a fixed layout
+        self.lin = ca.Function("mavp_rti_linb", [Xb, Ub, P, pv], [flat], ["X", "U", "P", "pv"], ["blocks"])
+
+    def _build_direct_qp(self, progress: bool) -> None:
+        pr, K3 = self.problem, 3 * self.problem.K
+        lg_mask, ug_mask = np.isfinite(pr.g_lb).astype(float), np.isfinite(pr.g_ub).astype(float)
+        self._ws_rows = np.arange(K3, pr.ng, dtype=np.int32)
+        self._slot_rows = np.arange(K3, dtype=np.int32).reshape(pr.K, 3)
+        self._active_idx = np.array([pr.layout.slot(j) + SLOT_FIELDS - 1 for j in range(pr.K)])
+        c = self.cfg
+        self.dqp = {mode: StructuredQp(pr.N, NX, NV, pr.ng, self.idxbx, NS, lg_mask, ug_mask, mode, c.qp_mu0,
+                                       c.qp_max_iterations, c.qp_tolerance, progress)
+                    for mode in dict.fromkeys([c.qp_mode, c.qp_retry_mode]) if mode != "none"}
+
+    def _solve_direct(self, X: np.ndarray, U: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, int, str]:
+        """Linearise, solve the structured QP with only the active slots' rows, return y in the casadi
+        layout (so :meth:`_unpack` serves both backends)."""
+        assert self._lin_np is not None
+        v = self._lin_np(X, U, P, self.problem.pv)[0].ravel()
+        bl = {k: v[s] for k, s in self._blocks.items()}
+        active = P[self._active_idx, 0] > 0.5
+        rows = np.concatenate([self._slot_rows[active].ravel(), self._ws_rows])
+        status, msg = -1, "no QP mode"
+        for mode in (self.cfg.qp_mode, self.cfg.qp_retry_mode):
+            if mode == "none":
+                break
+            u, x, status, iters, _res = self.dqp[mode].solve(
+                bl["A"], bl["B"], bl["b"], bl["Q"], bl["S"], bl["R"], bl["q"], bl["r"], bl["C"], bl["D"],
+                bl["lg"], bl["ug"], rows, bl["lbx"], bl["ubx"], bl["lbu"], bl["ubu"])
+            if status == 0 and np.all(np.isfinite(u)) and np.all(np.isfinite(x)):
+                y = np.empty(self.n_y)
+                y[self._ix] = x[1:].T
+                y[self._iu] = u[:, :NU].T
+                y[self._is] = u[:, NU:].T
+                return y, 0, f"hpipm {mode} ok ({iters} QP iterations)"
+            msg = f"hpipm status {status}"
+        return np.full(self.n_y, np.nan), status if status != 0 else -1, msg
+
     def _qp_solver(self, mode: str) -> ca.Function:
         c, tol = self.cfg, self.cfg.qp_tolerance
         hp = {"mode": mode, "iter_max": c.qp_max_iterations, "mu0": c.qp_mu0, "warm_start": 0,
@@ -196,9 +284,12 @@ class RtiMethod:
         last_t = 0.0
         for it in range(1, self.cfg.max_iterations + 1):
             t_it = time.perf_counter()
-            H, q, A, lba, uba, lbx, ubx, _c = self.lin(X, U, P, pv)
-            y, status, qmsg = self._solve_qp({"h": H, "g": q, "a": A, "lba": lba, "uba": uba, "lbx": lbx,
-                                              "ubx": ubx})
+            if self.direct:
+                y, status, qmsg = self._solve_direct(X, U, P)
+            else:
+                H, q, A, lba, uba, lbx, ubx, _c = self.lin(X, U, P, pv)
+                y, status, qmsg = self._solve_qp({"h": H, "g": q, "a": A, "lba": lba, "uba": uba, "lbx": lbx,
+                                                  "ubx": ubx})
             if status != 0:
                 msg = f"{qmsg} at SQP iteration {it}"
                 ok = it > 1 and ok  # an earlier iterate stays usable

@@ -1,0 +1,75 @@
+"""The direct HPIPM QP, the refining iteration and the workspace body margin."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from onboard.model import hover_state, step
+from onboard.planner import Planner
+from onboard.planner.config import PlannerConfig
+
+from .conftest import person
+
+
+def _with(cfg: PlannerConfig, **solver: object) -> PlannerConfig:
+    return cfg.replace(solver={**cfg.solver.model_dump(), **solver})
+
+
+def test_the_direct_hpipm_qp_and_casadis_conic_interface_take_the_same_step(small_config, vehicle) -> None:
+    # one person in two slots: the direct QP drops the empty slot's rows, casadi's keeps them (a_j = 0)
+    direct = Planner(_with(small_config, qp_backend="hpipm", qp_mode="robust", qp_tolerance=1e-9), vehicle)
+    conic = Planner(_with(small_config, qp_backend="casadi", qp_mode="robust", qp_tolerance=1e-9), vehicle)
+    x = hover_state((-1.5, 0.1, 1.1), swing_rad=(0.08, -0.05))
+    people = [person("p", 0.3, 0.0, vx=-0.5)]
+    for _ in range(3):  # a few receding steps, so the warm start is a shifted plan, not zeros
+        a = direct.solve(x, (2.0, 0.0, 1.1), people)
+        b = conic.solve(x, (2.0, 0.0, 1.1), people)
+        assert a.status.fresh and b.status.fresh
+        np.testing.assert_allclose(a.u_traj, b.u_traj, atol=1e-5)
+        assert abs(a.cost - b.cost) <= 1e-6 * b.cost
+        x = step(x, a.u0.as_array(), small_config.dt_s, "rk4", vehicle)
+
+
+def _fly_head_on(planner: Planner, steps: int) -> np.ndarray:
+    x = hover_state((-2.0, 0.0, 1.1), swing_rad=(0.1, 0.05))
+    px, slack = 1.5, []
+    for _ in range(steps):
+        res = planner.solve(x, (2.0, 0.0, 1.1), [person("p", px, 0.05, vx=-0.5)])
+        slack.append(res.max_slack)
+        for _ in range(4):
+            x = step(x, res.u0.as_array(), planner.config.dt_s / 4, "rk4", planner.vehicle)
+        px -= 0.5 * planner.config.dt_s
+    return np.array(slack)
+
+
+def test_a_refining_iteration_removes_the_slack_one_real_time_iteration_leaves(small_config, vehicle) -> None:
+    rti = _fly_head_on(Planner(_with(small_config, refine_iterations=0), vehicle), 50)
+    refined = _fly_head_on(Planner(_with(small_config, refine_iterations=1), vehicle), 50)
+    assert np.sum(rti > 1e-4) >= 3          # one Gauss-Newton step leaves millimetres on the ellipsoid
+    assert np.sum(refined > 1e-4) < np.sum(rti > 1e-4)
+    assert refined.max() < 0.1 * rti.max()
+
+
+def _climb_to_the_ceiling(cfg: PlannerConfig, vehicle) -> float:
+    planner = Planner(cfg, vehicle)
+    x = hover_state((-1.0, 0.0, 2.0), swing_rad=(0.15, 0.1))
+    z_max = x[8]
+    for _ in range(60):  # the goal lies above the ceiling: the plan presses against it
+        res = planner.solve(x, (1.5, 0.3, 2.9))
+        for _ in range(4):
+            x = step(x, res.u0.as_array(), cfg.dt_s / 4, "rk4", vehicle)
+        z_max = max(z_max, x[8])
+    return float(z_max)
+
+
+def test_the_workspace_margins_keep_a_plan_pressed_against_the_ceiling_below_it(small_config, vehicle) -> None:
+    ceiling = small_config.workspace.max_enu_m[2]
+    ws = small_config.workspace.model_dump()
+
+    def z_max(body: bool, tracking: float) -> float:
+        cfg = small_config.replace(workspace={**ws, "body_margin": body, "tracking_margin_m": tracking})
+        return _climb_to_the_ceiling(cfg, vehicle)
+
+    assert abs(z_max(False, 0.0) - ceiling) < 0.01      # the thesis' bound on the centre: it rides the ceiling
+    assert z_max(False, 0.05) <= ceiling - 0.05 + 2e-3   # the tracking margin leaves 5 cm for tracking error
+    assert z_max(True, 0.0) + vehicle.quad_radius_m <= ceiling + 2e-3   # the body margin: the body stays in
