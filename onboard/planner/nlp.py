@@ -20,7 +20,7 @@ import numpy as np
 from onboard.model.layout import NU, NX
 from onboard.model.params import N_PARAMS
 from onboard.planner.base import Iterate, RawOutcome
-from onboard.planner.problem import NS, PlannerProblem
+from onboard.planner.problem import FREE_STAGES, NS, PlannerProblem
 
 _OK = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 _CUT = {"User_Requested_Stop", "Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded"}
@@ -101,6 +101,9 @@ class IpoptMethod:
         lbz = np.concatenate([pr.u_lb, pr.x_lb, np.zeros(NS)])
         ubz = np.concatenate([pr.u_ub, pr.x_ub, np.full(NS, np.inf)])
         self.lbz, self.ubz = np.tile(lbz, N), np.tile(ubz, N)
+        for k in range(min(FREE_STAGES, N)):  # as the RTI: no state bounds on the first stages after x_0
+            self.lbz[k * nz + NU:k * nz + NU + NX] = -np.inf
+            self.ubz[k * nz + NU:k * nz + NU + NX] = np.inf
         self.lbg = np.tile(np.concatenate([np.zeros(NX), pr.g_lb]), N)
         self.ubg = np.tile(np.concatenate([np.zeros(NX), pr.g_ub]), N)
 

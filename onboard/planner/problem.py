@@ -53,6 +53,7 @@ from onboard.planner.config import PlannerConfig
 from onboard.planner.steering import steering_direction
 from onboard.planner.types import ObstacleEstimate, Vec3
 
+FREE_STAGES = 3             # stages 1..FREE_STAGES carry no state bounds (eq 35): x_0 may already breach them
 NS = 3                      # slacks per stage: [s_c (collision), s_q (quad workspace), s_l (payload ws)]
 SLOT_FIELDS = 13            # centre (3), axes S_o (3), axes S_o cable (3), axes S_e (3), active (1)
 PARKED_CENTER = np.array([100.0, 100.0, 100.0])   # where an empty slot sits (masked by a_j = 0 anyway)

@@ -35,7 +35,7 @@ from onboard.model.params import N_PARAMS
 from onboard.planner.base import Iterate, RawOutcome
 from onboard.planner.codegen import NumpyCall, compile_functions
 from onboard.planner.hpipm import StructuredQp
-from onboard.planner.problem import NS, SLOT_FIELDS, PlannerProblem
+from onboard.planner.problem import FREE_STAGES, NS, SLOT_FIELDS, PlannerProblem
 
 NV = NU + NS  # controls of a QP stage: input step and next stage's slacks
 
@@ -148,9 +148,13 @@ class RtiMethod:
         ul, uu = ca.DM(pr.u_lb), ca.DM(pr.u_ub)
         lo = [ul - Ub[:, 0], ca.DM.zeros(NS)]
         hi = [uu - Ub[:, 0], ca.DM.ones(NS) * inf]
+        free = ca.DM.ones(NX) * inf
         for k in range(1, N):
-            lo += [xl - Xb[:, k], ul - Ub[:, k], ca.DM.zeros(NS)]
-            hi += [xu - Xb[:, k], uu - Ub[:, k], ca.DM.ones(NS) * inf]
+            # state bounds (eq 35) catch a diverging plan; they start after FREE_STAGES so that a measured
+            # state beyond them (a large swing after a violent dodge) cannot make the QP infeasible
+            k_lo, k_hi = (-free, free) if k <= FREE_STAGES else (xl, xu)
+            lo += [k_lo - Xb[:, k], ul - Ub[:, k], ca.DM.zeros(NS)]
+            hi += [k_hi - Xb[:, k], uu - Ub[:, k], ca.DM.ones(NS) * inf]
         lo.append(xl - Xb[:, N])
         hi.append(xu - Xb[:, N])
         lbx, ubx = ca.vertcat(*lo), ca.vertcat(*hi)
@@ -192,8 +196,10 @@ class RtiMethod:
             "q": ca.horzcat(q[:NX, :], qt), "r": q[NX:, :],
             "C": cols(Mg, 0, NX), "D": cols(Mg, NX, nz),
             "lg": ca.repmat(lbg, 1, N) - g, "ug": ca.repmat(ubg, 1, N) - g,
-            "lbx": ca.repmat(ca.DM(pr.x_lb[ix]), 1, N + 1) - Xb[ix, :],
-            "ubx": ca.repmat(ca.DM(pr.x_ub[ix]), 1, N + 1) - Xb[ix, :],
+            "lbx": ca.horzcat(ca.repmat(ca.DM.ones(len(ix)) * -inf, 1, FREE_STAGES + 1),
+                              ca.repmat(ca.DM(pr.x_lb[ix]), 1, N - FREE_STAGES)) - Xb[ix, :],
+            "ubx": ca.horzcat(ca.repmat(ca.DM.ones(len(ix)) * inf, 1, FREE_STAGES + 1),
+                              ca.repmat(ca.DM(pr.x_ub[ix]), 1, N - FREE_STAGES)) - Xb[ix, :],
             "lbu": ca.vertcat(ca.repmat(ca.DM(pr.u_lb), 1, N) - Ub, ca.DM.zeros(NS, N)),
             "ubu": ca.vertcat(ca.repmat(ca.DM(pr.u_ub), 1, N) - Ub, ca.DM.ones(NS, N) * inf),
             "cost": ca.sum2(c) + ct,
