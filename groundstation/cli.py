@@ -1,7 +1,7 @@
 """Typer commands of the ground station, registered by ``mavp/cli.py``::
 
     mavp ground [--config F] [--vehicle V] [--connect EP] [--listen EP] [--no-view] [--log F | --no-log]
-                [--replay LOG] [--duration S]
+                [--replay LOG] [--duration S] [--web-port N]
     mavp goal X Y Z [--vehicle V] [--connect EP] [--timeout S]     (exit 0 accepted, 1 rejected/no answer,
                                                                      2 invalid goal)
     mavp arm | takeoff | hold | resume | land [--vehicle V] [--connect EP] [--timeout S]
@@ -66,6 +66,10 @@ def ground(
                                                    help="Stop after this many seconds.")] = None,
     foxglove_port: Annotated[int | None, typer.Option("--foxglove-port", help="Live Foxglove 3D scene on "
                                                       "ws://127.0.0.1:PORT (0: a free port).")] = None,
+    web_port: Annotated[int | None, typer.Option("--web-port", min=0, max=65535,
+                                                 help="Serve the operator's browser page on http://127.0.0.1:N/ "
+                                                      "(0: a free port; default: the config's web section, "
+                                                      "off).")] = None,
 ) -> None:
     """Run the ground station: mocap -> vehicle stream, people list, goal program, status view, log."""
     from rich.console import Console
@@ -73,6 +77,7 @@ def ground(
 
     from groundstation.config import GroundConfig
     from groundstation.ground import GroundStation
+    from groundstation.web import WebServerError
     from mavp.flightlog import FlightLog
     from mavp.schema import ConfigError, load_yaml
 
@@ -86,6 +91,8 @@ def ground(
                                "connect": list(connect) if connect else ([] if listen else list(cfg.zenoh.connect))}
         if replay is not None:
             update["mocap"] = {**cfg.mocap.model_dump(), "kind": "replay", "log_path": replay}
+        if web_port is not None:
+            update["web"] = {**cfg.web.model_dump(), "enabled": True, "port": web_port}
         if update:
             cfg = GroundConfig.model_validate({**cfg.model_dump(), **update})
     except (ConfigError, ValueError) as exc:
@@ -108,6 +115,8 @@ def ground(
             live_scene.attach(session, cfg.vehicle)
             typer.echo(f"foxglove: {live_scene.url}")
         with station:
+            if station.web is not None:
+                typer.echo(f"web: {station.web.url}")
             if view:
                 with Live(station.view.render(), console=console, auto_refresh=False, transient=False) as live:
                     station.run(duration, stop, on_tick=lambda: live.update(station.view.render(), refresh=True))
@@ -115,7 +124,7 @@ def ground(
                 station.run(duration, stop)
     except KeyboardInterrupt:
         pass
-    except (ValueError, FileNotFoundError) as exc:
+    except (ValueError, FileNotFoundError, WebServerError) as exc:
         typer.echo(f"ground: {exc}", err=True)
         raise typer.Exit(2) from None
     finally:

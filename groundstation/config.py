@@ -177,6 +177,45 @@ GoalProgramConfig = Annotated[NoGoalProgram | PointGoalProgram | WaypointGoalPro
                               Field(discriminator="kind")]
 
 
+class WebConfig(StrictModel):
+    """The operator's browser page (:mod:`groundstation.web`): ``web: {enabled: true, port: 8080}``.
+
+    Served on the loopback interface only: the page has no authentication and can land the vehicle or send
+    it anywhere, so reach it from another machine through an SSH tunnel (``ssh -L 8080:127.0.0.1:8080``).
+    The view box is what the two views show; the workspace box, if given, is drawn (the onboard process
+    validates goals against its own workspace: the page shows its verdict).
+    """
+
+    enabled: bool = False
+    host: str = Field(default="127.0.0.1", description="loopback address to bind (127.0.0.1, ::1, localhost)")
+    port: int = Field(default=8080, ge=0, le=65535, description="TCP port; 0: any free port")
+    rate_hz: float = Field(default=10.0, gt=0, le=50, description="snapshots pushed to each page [Hz]")
+    view_min_m: Vec3 = (-4.0, -2.5, 0.0)
+    view_max_m: Vec3 = (4.0, 2.5, 3.0)
+    workspace_min_m: Vec3 | None = Field(default=None, description="drawn workspace box (ENU) [m]")
+    workspace_max_m: Vec3 | None = None
+    goal_height_m: float = Field(default=1.2, description="initial value of the page's goal height field [m]")
+    obstacle_buffer_m: float = Field(default=0.2, ge=0, description="beta_o of the drawn ellipsoids S_o [m]")
+
+    @model_validator(mode="after")
+    def _valid(self) -> WebConfig:
+        import ipaddress
+
+        host = self.host.strip("[]")
+        try:
+            loopback = host == "localhost" or ipaddress.ip_address(host).is_loopback
+        except ValueError:
+            loopback = False
+        if not loopback:
+            raise ValueError(f"web.host {self.host!r} is not a loopback address: the page has no "
+                             "authentication (use 127.0.0.1 and an SSH tunnel)")
+        if not all(a < b for a, b in zip(self.view_min_m, self.view_max_m, strict=True)):
+            raise ValueError(f"web.view_min_m {self.view_min_m} must be below view_max_m {self.view_max_m}")
+        if (self.workspace_min_m is None) != (self.workspace_max_m is None):
+            raise ValueError("web.workspace_min_m and web.workspace_max_m go together")
+        return self
+
+
 class GroundConfig(StrictModel):
     """Everything ``mavp ground`` needs; every field has a default (the simulator's stream)."""
 
@@ -189,6 +228,7 @@ class GroundConfig(StrictModel):
     goal: GoalProgramConfig = Field(default_factory=NoGoalProgram)
     query_timeout_s: float = Field(default=2.0, gt=0, description="goal/cmd query timeout [s]")
     people_rate_hz: float = Field(default=1.0, gt=0, description="ObstacleList publication rate [Hz]")
+    web: WebConfig = Field(default_factory=WebConfig)
     log_path: Path | None = Field(default=Path("logs/ground-{time}.mcap"),
                                   description="MCAP flight log; {time} -> YYYYmmdd-HHMMSS; null: no log")
 

@@ -12,6 +12,9 @@ Events (published on ``key(v, "events")``, shown, logged): mocap healthy/unhealt
 process appearing/vanishing (liveliness), goal replies (a moving goal only when accepted/rejected
 changes), start and stop.
 
+With ``web.enabled`` the operator's browser page (:mod:`groundstation.web`) runs on a thread of this process;
+its goals and commands go through :meth:`GroundStation.send_goal` / :meth:`GroundStation.send_command`.
+
 Log topics (MCAP, :class:`mavp.flightlog.FlightLog`, process "ground"): ``/mocap/<body>`` (as published),
 ``/ground/goal`` (goal_id, pos_enu_m, accepted, reason, error), ``/ground/cmd``, ``/events`` (every
 EventMsg received, ours included), ``/ground/people`` (each ObstacleList), ``/ground/health`` (1 Hz).
@@ -24,7 +27,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from groundstation.client import GroundClient
+from groundstation.client import GroundClient, NoAnswerError, check_goal
 from groundstation.config import PERSON_SIZE_M, GroundConfig
 from groundstation.frames import BodyMapper, FrameTransform
 from groundstation.goals import GoalIntent, GoalRunner, make_program
@@ -106,6 +109,7 @@ class GroundStation:
         self._last_seq: int | None = None
         self._mocap_was_healthy: bool | None = None
         self._last_goal_verdict: tuple[int, bool | None] | None = None
+        self.web: Any = None   # groundstation.web.GroundWeb when config.web.enabled
         self.started = False
 
     # --- clocks and logging ---------------------------------------------------------------------
@@ -153,10 +157,19 @@ class GroundStation:
         self.source.start()
         self.started = True
         self.event(f"ground station up: mocap {self.source.kind}, goal program {self.config.goal.kind}")
+        if self.config.web.enabled:
+            from groundstation.web import GroundWeb
+
+            self.web = GroundWeb(self, self.config.web, health=self.view.health)
+            self.web.start()
+            self.event(f"web page at {self.web.url}")
         if self.runner is not None:
             self.runner.start()
 
     def close(self) -> None:
+        if self.web is not None:
+            self.web.stop()
+            self.web = None
         if self.runner is not None:
             self.runner.stop()
         self.source.stop()
@@ -275,6 +288,18 @@ class GroundStation:
             self._last_goal_verdict = verdict
             p = ", ".join(f"{v:.2f}" for v in intent.pos_enu_m)
             self.event(f"goal {goal_id} ({p}): {self.view.health.last_reply}" + (f" ({error})" if error else ""))
+
+    def send_goal(self, pos_enu_m: tuple[float, float, float], source: str = "web") -> Reply:
+        """An operator's one-off goal (the web page), logged and reported like the goal program's (leg -1)."""
+        gid = self.client.new_goal_id()
+        intent = GoalIntent(leg=-1, pos_enu_m=check_goal(pos_enu_m))
+        try:
+            reply = self.client.send_goal(intent.pos_enu_m, goal_id=gid)
+        except NoAnswerError as exc:
+            self._on_goal_sent(gid, intent, None, f"{source}: {exc}")
+            raise
+        self._on_goal_sent(gid, intent, reply, "")
+        return reply
 
     def send_command(self, command: str) -> Reply:
         """An operator command through this station (logged on ``/ground/cmd``)."""
