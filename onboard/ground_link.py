@@ -88,10 +88,14 @@ class GroundLink:
     # --- inbound -----------------------------------------------------------------------------------
     def _mocap_cb(self, pose: wire.MocapPose) -> None:
         self.counters.mocap_received += 1
-        if pose.frame_seq > self.max_frame_seq:
-            self.max_frame_seq = pose.frame_seq
         if self.on_mocap is not None:
             self.on_mocap(pose)
+            # only now: a lock-step loop waiting on it then finds the pose already used
+            if pose.frame_seq > self.max_frame_seq:
+                self.max_frame_seq = pose.frame_seq
+            return
+        if pose.frame_seq > self.max_frame_seq:
+            self.max_frame_seq = pose.frame_seq
         try:
             self.mocap.put_nowait(pose)
         except queue.Full:

@@ -46,6 +46,7 @@ from onboard.safety.fsm import Command, Decision, FlightState, FlightStateMachin
 from onboard.scene import SceneLogger, log_event
 
 MAV_CMD_USER_1 = 31010
+PHASE_LOCK_WAIT_S = 0.012  # longest wait for a mocap frame after the nominal tick (one 120 Hz frame + margin)
 DEFAULT_PERSON_SIZE_M = (0.5, 0.5, 1.8)
 
 
@@ -96,7 +97,7 @@ class Onboard:
         self.link = VehicleSession(config.link, signing_key=key)
         self.ground = GroundLink(config.namespace, config.zenoh_listen, config.zenoh_connect,
                                  validate_goal=self._validate_goal)
-        self.ground.on_mocap = self._forward_mocap
+        self.ground.on_mocap = self._on_mocap
         self.log = FlightLog(config.log, "onboard") if config.log else None
         self.scene = SceneLogger(self.log, pcfg, self.vehicle)  # Foxglove 3D scene at 10 Hz (no-op without a log)
         self.stats = LoopStats()
@@ -107,6 +108,8 @@ class Onboard:
         self.last_plan: PlanResult | None = None
         self.events: list[tuple[float, str]] = []
         self._pending: dict[int, dict[str, wire.MocapPose]] = {}
+        self._lock = threading.RLock()          # estimator, tracker, pending frames: mocap thread vs loop
+        self._frame_event = threading.Event()   # set when a new vehicle frame reached the estimator
         self._last_vehicle_pose: wire.MocapPose | None = None
         self._last_vehicle_rx = -math.inf
         self._yaw_ned: float | None = (math.radians(config.hold_yaw_ned_deg)
@@ -132,7 +135,9 @@ class Onboard:
                     f"[{', '.join(f'{a:.2f}..{b:.2f}' for a, b in zip(lo_ok, hi - margin, strict=True))}] m")
         info = self.ground.obstacle_info()
         now = self._now()
-        for tr in self.tracker.tracks(now if now is not None else 0.0):
+        with self._lock:
+            tracks = self.tracker.tracks(now if now is not None else 0.0)
+        for tr in tracks:
             size = info[tr.name].size_m if tr.name in info else DEFAULT_PERSON_SIZE_M
             axes = ellipsoid_axes_from_cuboid(size, self.planner_config.obstacles.buffer_m)
             if float(quadric(p, tr.center_enu_m, axes)) <= 0.0:
@@ -153,35 +158,39 @@ class Onboard:
         except (LinkError, ValueError):
             self.vision_send_errors += 1  # never let the mocap thread die on a link hiccup
 
-    def _drain_mocap(self) -> int:
-        n = 0
-        while True:
-            try:
-                pose = self.ground.mocap.get_nowait()
-            except queue.Empty:
-                break
-            n += 1
-            if self.log is not None:
-                log_mocap(self.log, pose)  # as received; the format `mavp ground --replay` reads
-            if pose.body in ("vehicle", "payload"):
-                self._pending.setdefault(pose.frame_seq, {})[pose.body] = pose
-                if pose.body == "vehicle":
-                    last = self._last_vehicle_pose
-                    if last is None or pose.stamp_s > last.stamp_s:
-                        self._last_vehicle_pose = pose
-                        self._last_vehicle_rx = time.monotonic()
-            else:
+    def _on_mocap(self, pose: wire.MocapPose) -> None:
+        """Every mocap pose, on arrival (Zenoh's thread): log it, feed the estimator or a person's track.
+
+        The estimator is updated as frames come in, so a control cycle starts from an estimate that is
+        already current: only the prediction to "now" and the planner remain (end-to-end latency).
+        A vehicle pose is used with the payload marker of the same frame; one whose payload never comes
+        (occluded) is used alone when the next frame's vehicle pose arrives.
+        """
+        self._forward_mocap(pose)
+        if self.log is not None:
+            log_mocap(self.log, pose)  # as received; the format `mavp ground --replay` reads
+        with self._lock:
+            if pose.body not in ("vehicle", "payload"):
                 self.tracker.update(pose)
-        if self._pending:
+                return
+            self._pending.setdefault(pose.frame_seq, {})[pose.body] = pose
+            if pose.body == "vehicle":
+                last = self._last_vehicle_pose
+                if last is None or pose.stamp_s > last.stamp_s:
+                    self._last_vehicle_pose = pose
+                    self._last_vehicle_rx = time.monotonic()
             newest = max(self._pending)
+            used = False
             for seq in sorted(self._pending):
                 frame = self._pending[seq]
                 if "vehicle" in frame and ("payload" in frame or seq < newest):
                     self.estimator.update_mocap(frame["vehicle"], frame.get("payload"))
                     del self._pending[seq]
+                    used = True
                 elif seq < newest - 10:
                     del self._pending[seq]  # a payload without its vehicle pose: nothing to do
-        return n
+        if used:
+            self._frame_event.set()
 
     def _now(self) -> float | None:
         """Now on the mocap clock."""
@@ -250,7 +259,9 @@ class Onboard:
     def _obstacles(self, now: float) -> list[ObstacleEstimate]:
         info = self.ground.obstacle_info()
         out = []
-        for tr in self.tracker.tracks(now):
+        with self._lock:
+            tracks = self.tracker.tracks(now)
+        for tr in tracks:
             o = info.get(tr.name)
             size = o.size_m if o is not None else DEFAULT_PERSON_SIZE_M
             vel = np.zeros(3) if (o is not None and o.kind == "static") else tr.vel_enu_m_s
@@ -279,14 +290,14 @@ class Onboard:
 
     def cycle(self) -> Decision:
         t0 = time.perf_counter()
-        self._drain_mocap()
         now = self._now()
         cmd = self._take_operator_input()
         tel = self.link.telemetry()
         est: Estimate | None = None
-        if now is not None and self.estimator.initialised:
-            self.estimator.predict_to(now)
-            est = self.estimator.estimate(now)
+        with self._lock:
+            if now is not None and self.estimator.initialised:
+                # a look-ahead that commits nothing: frames stamped before `now` may still be on their way
+                est = self.estimator.estimate(now)
         if self._yaw_ned is None and tel.heartbeat_t_s > -math.inf:
             self._yaw_ned = tel.attitude_ned_rad[2]
         goal_reached = bool(est is not None and self.goal is not None
@@ -341,11 +352,13 @@ class Onboard:
                 self.link.send_attitude(setpoint, self._yaw_ned, t_boot_ms)
                 sent = True
                 self.stats.setpoints_sent += 1
-                self.estimator.record_command(now or 0.0, setpoint.as_array())
+                with self._lock:
+                    self.estimator.record_command(now or 0.0, setpoint.as_array())
             except (LinkError, ValueError) as exc:
                 self._event(f"setpoint not sent: {exc}")
         else:
-            self.estimator.record_command(now or 0.0, np.zeros(3))
+            with self._lock:
+                self.estimator.record_command(now or 0.0, np.zeros(3))
         latency_ms = math.nan
         pose = self._last_vehicle_pose
         if sent and pose is not None and pose.capture_unix_s is not None:
@@ -508,6 +521,10 @@ class Onboard:
                         time.sleep(delay)
                     else:
                         next_t = time.monotonic()  # fell behind: do not burst to catch up
+                    # phase-lock to the mocap stream: start the cycle on the next vehicle frame (at most one
+                    # 120 Hz frame period later), so the setpoint is computed from a fresh measurement
+                    self._frame_event.clear()
+                    self._frame_event.wait(timeout=PHASE_LOCK_WAIT_S)
         finally:
             self.close()
         return self.stats.summary()
