@@ -34,7 +34,7 @@ from mavp.mocaplog import log_mocap
 from onboard.config import OnboardConfig
 from onboard.estimation.config import load_estimator_config
 from onboard.estimation.people import PeopleTracker
-from onboard.estimation.vehicle import Estimate, VehicleEstimator
+from onboard.estimation.vehicle import Estimate, EstimatorInputError, VehicleEstimator
 from onboard.ground_link import GroundLink
 from onboard.link.session import CommandResult, CopterMode, LinkError, VehicleSession
 from onboard.model.geometry import ellipsoid_axes_from_cuboid, quadric
@@ -110,6 +110,7 @@ class Onboard:
         self._pending: dict[int, dict[str, wire.MocapPose]] = {}
         self._lock = threading.RLock()          # estimator, tracker, pending frames: mocap thread vs loop
         self._frame_event = threading.Event()   # set when a new vehicle frame reached the estimator
+        self._now_s = -math.inf
         self._last_vehicle_pose: wire.MocapPose | None = None
         self._last_vehicle_rx = -math.inf
         self._yaw_ned: float | None = (math.radians(config.hold_yaw_ned_deg)
@@ -199,7 +200,10 @@ class Onboard:
         pose = self._last_vehicle_pose
         if pose is None:
             return None
-        return pose.stamp_s + (time.monotonic() - self._last_vehicle_rx)
+        # the newest stamp plus the wall time since it arrived, never running backwards (a mocap clock that
+        # runs slow against the wall clock would otherwise step "now" back when its next frame arrives)
+        self._now_s = max(self._now_s, pose.stamp_s + (time.monotonic() - self._last_vehicle_rx))
+        return self._now_s
 
     def _mocap_age_s(self, now: float | None) -> float:
         pose = self._last_vehicle_pose
@@ -352,13 +356,11 @@ class Onboard:
                 self.link.send_attitude(setpoint, self._yaw_ned, t_boot_ms)
                 sent = True
                 self.stats.setpoints_sent += 1
-                with self._lock:
-                    self.estimator.record_command(now or 0.0, setpoint.as_array())
+                self._record_command(now, setpoint.as_array())
             except (LinkError, ValueError) as exc:
                 self._event(f"setpoint not sent: {exc}")
         else:
-            with self._lock:
-                self.estimator.record_command(now or 0.0, np.zeros(3))
+            self._record_command(now, np.zeros(3))
         latency_ms = math.nan
         pose = self._last_vehicle_pose
         if sent and pose is not None and pose.capture_unix_s is not None:
@@ -378,6 +380,14 @@ class Onboard:
         # lock-step: advance simulated time once there is a flight (or an armed vehicle to take over)
         self._stepping = self._stepping or decision.state is not FlightState.IDLE or tel.armed
         return decision
+
+    def _record_command(self, now: float | None, u: np.ndarray) -> None:
+        """Tell the estimator what was commanded; a refused command is an event, never a crash."""
+        try:
+            with self._lock:
+                self.estimator.record_command(now if now is not None else 0.0, u)
+        except EstimatorInputError as exc:
+            self._event(f"estimator refused the command record: {exc}")
 
     # --- output ----------------------------------------------------------------------------------------
     def _nearest_clearance(self, est: Estimate | None, now: float) -> float:
