@@ -8,6 +8,7 @@ Subcommands (each documents its options with ``--help``)::
     mavp goal/arm/takeoff/hold/land   operator commands to a running onboard process
     mavp bridge      the simulated vehicle (SITL-style MAVLink autopilot + physics + emulated mocap)
     mavp bridge-demo the bridge alone, flown by a pymavlink client (take-off, hover, land)
+    mavp eval        run a campaign of seeded `mavp sim` runs in parallel; tables, figures, report vs thesis
     mavp review      a flight report from an onboard log (or a `mavp sim` directory)
     mavp identify    fit a vehicle's input models from an excitation log and write a vehicle file
     mavp excite      fly the identification excitation (square waves, climb pulses) in GUIDED
@@ -41,7 +42,10 @@ def _register() -> None:
     app.command("goal", help=goal.__doc__, context_settings=GOAL_CONTEXT_SETTINGS)(goal)
     for fn in (arm, takeoff, hold, resume, land):
         app.command(fn.__name__, help=fn.__doc__)(fn)
+    from mavp.eval.cli import eval_campaign
     from mavp.review.cli import review
+
+    app.command("eval", help=eval_campaign.__doc__)(eval_campaign)
     from onboard.identify.cli import excite, identify
 
     app.command("identify", help=identify.__doc__)(identify)

@@ -1,0 +1,181 @@
+"""Per-run figures that ``metrics.json`` lacks, derived from the simulator's truth (``truth.json``): ``eval.json``.
+
+Computed over the *mission window* [t0, t_end]: t0 = ``mission_start_s`` (the planner took over, "-> nmpc";
+else the bridge's first attitude-controlled step), t_end = ``mission_end_s`` (else the last sample).
+
+* ``swing_max_deg``: max over the window of the cable's angle from the vertical, acos(-(p_l - p_q)_z / |p_l - p_q|).
+* ``pitch_max_deg``, ``roll_max_deg``: max |u| of the executed commands (the autopilot's output to the plant).
+* ``final_distance_m``: |p_q - p_goal| at t_end; ``time_to_goal_from_start_s``: eq 44 from the bridge's
+  mission start (the first attitude-controlled step), for scenarios whose goal is accepted later.
+* ``workspace_exits``: episodes in which p_q or p_l leaves the workspace box (points, 1 mm tolerance:
+  the planner's eq 38-39 constrain these points).
+* ``min_ellipsoid_distance_m``: the thesis' "closest approach" (VI-B): the least *metric* distance from the
+  quadrotor or the payload point to any dynamic obstacle's collision ellipsoid S_o (semi-axes
+  sqrt(3)/2 size + beta_o, ``onboard.model.geometry.ellipsoid_axes_from_cuboid``), negative inside.
+* ``passes`` (VI-A): each crossing of the obstacle plane x = ``pass_plane_x``; a pass succeeds when no
+  body (quad, payload, cable) touched a static obstacle (truth collision events) within it.
+* ``series``: 10 Hz time series from t0 (t, d_goal, swing theta/phi, pitch/roll commands, closest approach).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from onboard.model.geometry import ellipsoid_axes_from_cuboid
+
+BETA_O_M = 0.2
+SERIES_PERIOD_S = 0.1
+
+
+def point_ellipsoid_distance(p: np.ndarray, center: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """Metric distance from points p (n, 3) to the ellipsoid surface (centre (3,) or one per point (n, 3));
+    negative inside (approximate there).
+
+    Outside: the closest point x_i = a_i^2 y_i / (t + a_i^2) with t > 0 the root of
+    sum (a_i y_i / (t + a_i^2))^2 = 1 (Lagrange condition, y = p - c), found by bisection (monotone in t).
+    Inside: -(1 - |y/a|) min(a), a lower-bound-like estimate (only the sign matters there).
+    """
+    y = np.atleast_2d(np.asarray(p, float) - np.asarray(center, float))
+    a = np.asarray(axes, float)
+    q = np.sqrt(np.sum((y / a) ** 2, axis=1))
+    out = np.empty(len(y))
+    inside = q <= 1.0
+    out[inside] = -(1.0 - q[inside]) * float(a.min())
+    yo = np.abs(y[~inside])
+    if yo.size:
+        lo = np.zeros(len(yo))
+        hi = np.full(len(yo), float(np.max(a) * (np.max(np.linalg.norm(yo, axis=1)) + 1.0)))
+        a2 = a * a
+        for _ in range(80):
+            mid = 0.5 * (lo + hi)
+            g = np.sum((a * yo / (mid[:, None] + a2)) ** 2, axis=1) - 1.0
+            lo = np.where(g > 0, mid, lo)
+            hi = np.where(g > 0, hi, mid)
+        t = 0.5 * (lo + hi)
+        x = a2 * yo / (t[:, None] + a2)
+        out[~inside] = np.linalg.norm(yo - x, axis=1)
+    return out
+
+
+def _episodes(mask: np.ndarray) -> int:
+    m = mask.astype(int)
+    return int(np.sum(np.diff(np.r_[0, m]) == 1))
+
+
+def derive(truth: dict[str, Any], metrics: dict[str, Any], obstacles: Sequence[dict[str, Any]],
+           workspace: tuple[Sequence[float], Sequence[float]], pass_plane_x: float | None = None) -> dict[str, Any]:
+    """The eval.json figures of one run (see the module docstring)."""
+    traj = truth.get("trajectory") or []
+    res: dict[str, Any] = {"samples": len(traj)}
+    if not traj:
+        return res
+    t = np.array([r["t_s"] for r in traj], float)
+    pq = np.array([r["pos_enu_m"] for r in traj], float)
+    pl = np.array([r["payload_pos_enu_m"] for r in traj], float)
+    u = np.array([r["u"] for r in traj], float)
+    t0 = metrics.get("mission_start_s")
+    if t0 is None:
+        t0 = metrics.get("bridge_mission_start_s")
+    if t0 is None:
+        return res
+    t_end = metrics.get("mission_end_s") or float(t[-1])
+    w = (t >= t0 - 1e-9) & (t <= t_end + 1e-9)
+    if not np.any(w):
+        return res
+    tw, pqw, plw, uw = t[w], pq[w], pl[w], u[w]
+    cable = plw - pqw
+    length = np.linalg.norm(cable, axis=1)
+    swing = np.degrees(np.arccos(np.clip(-cable[:, 2] / np.maximum(length, 1e-9), -1.0, 1.0)))
+    theta = np.degrees(np.arctan2(cable[:, 0], -cable[:, 2]))   # about y: payload ahead (+x) of the quad
+    phi = np.degrees(np.arctan2(cable[:, 1], -cable[:, 2]))     # about x: payload to the side (+y)
+    res.update(swing_max_deg=float(swing.max()), pitch_max_deg=float(np.degrees(np.abs(uw[:, 0]).max())),
+               roll_max_deg=float(np.degrees(np.abs(uw[:, 1]).max())),
+               climb_max_m_s=float(np.abs(uw[:, 2]).max()), mission_s=float(tw[-1] - tw[0]))
+    goal: Any = metrics.get("goal_enu_m")
+    d_goal = np.linalg.norm(pqw - np.asarray(goal, float), axis=1) if goal is not None else None
+    if d_goal is not None:
+        res["final_distance_m"] = float(d_goal[-1])
+        bstart = metrics.get("bridge_mission_start_s")
+        if bstart is not None:
+            from mavp.sim.metrics import time_to_goal
+
+            res["time_to_goal_from_start_s"] = time_to_goal(tw, pqw, goal, float(bstart))
+    lo, hi = np.asarray(workspace[0], float), np.asarray(workspace[1], float)
+    out = np.zeros(len(tw), bool)
+    for p in (pqw, plw):
+        out |= np.any(p < lo - 1e-3, axis=1) | np.any(p > hi + 1e-3, axis=1)
+    res["workspace_exits"] = _episodes(out)
+    res["workspace_exit_s"] = float(np.sum(out) * np.median(np.diff(tw))) if len(tw) > 1 else 0.0
+    # closest approach to the dynamic obstacles' S_o (thesis VI-B)
+    sizes = {o["name"]: np.asarray(o.get("size_m", (0.5, 0.5, 1.8)), float) for o in obstacles
+             if o.get("kind", "static") != "static"}
+    closest = np.full(len(tw), np.inf)
+    recs = [r for r, keep in zip(traj, w, strict=True) if keep]
+    for name, size in sizes.items():
+        if not all(name in (r.get("obstacles") or {}) for r in recs):
+            continue
+        c = np.array([r["obstacles"][name] for r in recs], float)
+        axes = ellipsoid_axes_from_cuboid(size, BETA_O_M)
+        dq = point_ellipsoid_distance(pqw, c, axes)   # one centre per sample
+        dl = point_ellipsoid_distance(plw, c, axes)
+        closest = np.minimum(closest, np.minimum(dq, dl))
+    if sizes and np.isfinite(closest).any():
+        res["min_ellipsoid_distance_m"] = float(closest.min())
+    if pass_plane_x is not None:
+        static_cl = _static_clearance(pqw, plw, [o for o in obstacles if o.get("kind", "static") == "static"])
+        res["passes"] = _passes(tw, pqw, pass_plane_x, metrics.get("collision_events") or [], static_cl)
+    # 10 Hz series for the figures
+    step = max(1, round(SERIES_PERIOD_S / max(float(np.median(np.diff(tw))), 1e-3))) if len(tw) > 1 else 1
+    sl = slice(None, None, step)
+    res["series"] = {
+        "t_s": (tw[sl] - t0).round(3).tolist(),
+        "d_goal_m": d_goal[sl].round(4).tolist() if d_goal is not None else None,
+        "swing_theta_deg": theta[sl].round(3).tolist(), "swing_phi_deg": phi[sl].round(3).tolist(),
+        "pitch_cmd_deg": np.degrees(uw[sl, 0]).round(3).tolist(),
+        "roll_cmd_deg": np.degrees(uw[sl, 1]).round(3).tolist(),
+        "closest_ellipsoid_m": [None if not math.isfinite(v) else round(float(v), 4) for v in closest[sl]],
+        "x_m": pqw[sl, 0].round(3).tolist(),
+    }
+    return res
+
+
+def _static_clearance(pq: np.ndarray, pl: np.ndarray, static: Sequence[dict[str, Any]],
+                      r_q: float = 0.15, r_l: float = 0.09) -> np.ndarray:
+    """Least metric clearance of the quadrotor and payload spheres (Bebop 2 radii) to the static cuboids."""
+    best = np.full(len(pq), np.inf)
+    for o in static:
+        c, h = np.asarray(o["position_m"], float), 0.5 * np.asarray(o["size_m"], float)
+        for p, r in ((pq, r_q), (pl, r_l)):
+            q = np.abs(p - c) - h
+            outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+            sd = np.where(outside > 0, outside, np.max(q, axis=1))
+            best = np.minimum(best, sd - r)
+    return best
+
+
+def _passes(t: np.ndarray, pq: np.ndarray, x_plane: float, collisions: list[dict[str, Any]],
+            static_cl: np.ndarray) -> list[dict[str, Any]]:
+    """Crossings of x = x_plane by the quadrotor; each pass spans the midpoints to its neighbours."""
+    side = np.sign(pq[:, 0] - x_plane)
+    for i in range(1, len(side)):  # a sample exactly on the plane keeps the side it came from
+        if side[i] == 0:
+            side[i] = side[i - 1]
+    idx = [i for i in range(1, len(side)) if side[i] != 0 and side[i - 1] != 0 and side[i] != side[i - 1]]
+    times = [float(t[i]) for i in idx]
+    out = []
+    for k, (i, tc) in enumerate(zip(idx, times, strict=True)):
+        a = 0.5 * (times[k - 1] + tc) if k > 0 else float(t[0])
+        b = 0.5 * (tc + times[k + 1]) if k + 1 < len(times) else float(t[-1])
+        hits = [c for c in collisions if c.get("kind") == "static"
+                and c["t_s"] <= b and (c.get("end_s") is None or c["end_s"] >= a)]
+        m = (t >= a) & (t <= b)
+        cl = float(static_cl[m].min()) if np.any(m) and np.isfinite(static_cl[m]).any() else None
+        out.append({"t_s": tc, "direction": "+x" if side[i] > 0 else "-x", "z_m": float(pq[i, 2]),
+                    "min_clearance_m": cl,
+                    "contacts": len(hits), "worst_m": min((c["min_clearance_m"] for c in hits), default=None),
+                    "success": not hits})
+    return out

@@ -1,0 +1,120 @@
+"""Aggregation and the report, on synthetic run directories written here (no flights)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from mavp.eval.aggregate import group_rows, load_rows, summarise
+from mavp.eval.campaign import Campaign
+from mavp.eval.derive import derive, point_ellipsoid_distance
+from mavp.eval.report import write_campaign_report
+from mavp.schema import load_model
+
+
+def _write_run(root: Path, case: str, values: dict[str, Any], variant: str, seed: int, ttg: float | None,
+               collisions: int = 0, solve_ms: float = 3.0, ev: dict[str, Any] | None = None,
+               extra: dict[str, Any] | None = None) -> None:
+    d = root / "runs" / case / variant / f"seed{seed:02d}"
+    d.mkdir(parents=True)
+    (d / "run.json").write_text(json.dumps({"case": case, "case_values": values, "variant": variant, "seed": seed}))
+    m = {"scenario": "s", "seed": seed, "outcome": "completed", "reached_goal": ttg is not None, "time_to_goal_s": ttg,
+         "collisions": collisions, "workspace_breaches": 0,
+         "min_clearance_m": {"quad": {"people": 0.5, "static": None}, "payload": {"people": 0.4, "static": None},
+                             "cable": {"people": 0.45, "static": None}},
+         "planner": {"median_ms": solve_ms, "p99_ms": 2 * solve_ms, "failures": 0}, "loop": {"median_ms": 8.0},
+         **(extra or {})}
+    (d / "metrics.json").write_text(json.dumps(m))
+    (d / "eval.json").write_text(json.dumps(ev or {"workspace_exits": 0, "swing_max_deg": 12.0}))
+
+
+def test_groups_average_time_to_goal_over_the_runs_that_got_there(tmp_path: Path) -> None:
+    for seed, ttg in enumerate([2.0, 3.0, None]):
+        _write_run(tmp_path, "N=18", {"N": 18}, "nominal", seed, ttg)
+    _write_run(tmp_path, "N=10", {"N": 10}, "nominal", 0, 4.0, collisions=2)
+    groups = group_rows(load_rows(tmp_path), ["N"])
+    assert [g.case for g in groups] == ["N=10", "N=18"]            # numeric axis order
+    s = summarise(groups[1])
+    assert s["runs"] == 3 and s["reached"] == 2
+    assert s["time_to_goal_mean_s"] == pytest.approx(2.5)
+    assert s["min_clearance_people_m"] == pytest.approx(0.4)      # least over bodies and runs
+    assert summarise(groups[0])["runs_with_collision"] == 1
+
+
+def test_head_on_report_flags_a_collision_at_n_at_least_14_and_not_at_10(tmp_path: Path) -> None:
+    camp = load_model(Campaign, {"name": "h", "study": "V-A1", "scenario": "head_on", "seeds": 2,
+                                 "axes": [{"name": "N", "path": "planner.horizon", "values": [10, 18]},
+                                          {"name": "steering", "path": "planner.steering.enabled",
+                                           "values": [False]}]})
+    for seed in range(2):
+        _write_run(tmp_path, "N=10,steering=False", {"N": 10, "steering": False}, "nominal", seed, 5.0, collisions=1)
+        _write_run(tmp_path, "N=18,steering=False", {"N": 18, "steering": False}, "nominal", seed, 4.0,
+                   collisions=seed)            # seed 1 collides
+    report = write_campaign_report(camp, tmp_path).read_text()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    (v,) = summary["verdicts"]
+    assert v["met"] is False and "1/2 runs collided" in v["ours"]    # only N >= 14 counts
+    assert "NOT met" in report and (tmp_path / "fig7_nominal.png").stat().st_size > 1000
+
+
+def test_table4_report_puts_the_thesis_time_beside_ours_and_checks_the_ordering(tmp_path: Path) -> None:
+    camp = load_model(Campaign, {"name": "t4", "study": "V-B", "scenario": "simple_task", "seeds": 1, "axes": [
+        {"name": "task", "path": "scenario", "values": ["simple_task"]},
+        {"name": "method", "values": ["nmpc", "minimal_swing"], "sets": [{}, {"planner.weights.swing": 1.0}]}]})
+    _write_run(tmp_path, "task=simple_task,method=nmpc", {"task": "simple_task", "method": "nmpc"}, "nominal", 0, 2.5)
+    _write_run(tmp_path, "task=simple_task,method=minimal_swing", {"task": "simple_task", "method": "minimal_swing"},
+               "nominal", 0, 6.0)
+    _write_run(tmp_path, "task=simple_task,method=pregenerated", {"task": "simple_task", "method": "pregenerated"},
+               "nominal", 0, 2.2, extra={"offline_s": 3.0})
+    write_campaign_report(camp, tmp_path)
+    verdicts = {v["target"]: v for v in json.loads((tmp_path / "summary.json").read_text())["verdicts"]}
+    assert verdicts["Table IV NMPC simple_task (nominal) <= 2.65 s"]["met"] is True
+    order = next(v for k, v in verdicts.items() if k.startswith("baselines reproduced, simple_task (nominal)"))
+    assert order["met"] is True and order["ours"] == "2.20 / 2.50 / 6.00 s"
+    assert "| simple_task | pregenerated | nominal | 1 | 1 | 0 | 3.00 | 2.20 | 5.20 | 2.91 | 2.25 |" in \
+        (tmp_path / "report.md").read_text()
+
+
+def test_agile_report_counts_missing_passes_as_failures(tmp_path: Path) -> None:
+    camp = load_model(Campaign, {"name": "a", "study": "VI-A", "scenario": "agile_bar", "seeds": 1,
+                                 "axes": [{"name": "task", "path": "scenario", "values": ["agile_bar"]}]})
+    passes = [{"t_s": float(i), "success": True, "min_clearance_m": 0.1} for i in range(5)]   # one deadlocked
+    _write_run(tmp_path, "task=agile_bar", {"task": "agile_bar"}, "mismatch", 0, None,
+               ev={"workspace_exits": 0, "passes": passes})
+    write_campaign_report(camp, tmp_path)
+    (v,) = json.loads((tmp_path / "summary.json").read_text())["verdicts"]
+    assert v["ours"] == "5/6 = 83%" and v["met"] is False
+
+
+def test_point_to_ellipsoid_distance_matches_a_sphere_and_an_axis_point() -> None:
+    c, r = np.array([1.0, 2.0, 0.5]), 0.7
+    p = c + np.array([[1.0, 0.0, 0.0], [0.3, -0.4, 1.2], [0.0, 0.0, 0.1]])
+    d = point_ellipsoid_distance(p, c, np.full(3, r))
+    assert d[:2] == pytest.approx(np.linalg.norm(p[:2] - c, axis=1) - r, abs=1e-9)
+    assert d[2] < 0                                                       # inside
+    axes = np.array([2.0, 0.5, 1.0])
+    assert point_ellipsoid_distance(np.array([0.0, 1.5, 0.0]), np.zeros(3), axes)[0] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_derive_finds_passes_swing_and_the_closest_approach_to_a_walker() -> None:
+    t = np.arange(0.0, 4.0, 0.02)
+    x = np.where(t < 2.0, -1.0 + t, 3.0 - t)                   # crosses x = 0 twice
+    traj = [{"t_s": float(ti), "pos_enu_m": [float(xi), 0.0, 1.5],
+             "payload_pos_enu_m": [float(xi) + 0.77 * np.sin(0.2), 0.0, 1.5 - 0.77 * np.cos(0.2)],
+             "u": [0.1, -0.2, 0.0], "obstacles": {"p": [float(xi), 1.5, 1.5]}} for ti, xi in zip(t, x, strict=True)]
+    metrics = {"mission_start_s": 0.0, "mission_end_s": 3.98, "goal_enu_m": [1.0, 0.0, 1.5],
+               "collision_events": [{"t_s": 2.9, "end_s": 3.0, "kind": "static", "min_clearance_m": -0.01}]}
+    obstacles = [{"name": "p", "kind": "path", "size_m": [0.5, 0.5, 1.8]},
+                 {"name": "bar", "kind": "static", "size_m": [0.04, 3.0, 0.04], "position_m": [0.0, 0.0, 0.93]}]
+    ev = derive({"trajectory": traj}, metrics, obstacles, ((-3, -1.5, 0), (3, 1.5, 2.6)), pass_plane_x=0.0)
+    assert ev["swing_max_deg"] == pytest.approx(np.degrees(0.2), abs=1e-6)
+    assert ev["roll_max_deg"] == pytest.approx(np.degrees(0.2))
+    assert [p["direction"] for p in ev["passes"]] == ["+x", "-x"]
+    assert [p["success"] for p in ev["passes"]] == [True, False]        # the contact lies in the second pass
+    # walker 1.5 m to the side; its S_o has semi-axis sqrt(3)/2 * 0.5 + 0.2 in y; the quad is at its height
+    expected = 1.5 - (np.sqrt(3) / 2 * 0.5 + 0.2)
+    assert ev["min_ellipsoid_distance_m"] == pytest.approx(expected, abs=2e-3)

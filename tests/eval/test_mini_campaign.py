@@ -1,0 +1,46 @@
+"""A two-run mini campaign through ``mavp eval`` (real processes: ground, bridge, onboard per run)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import typer
+from typer.testing import CliRunner
+
+from mavp.eval.cli import eval_campaign
+from mavp.schema import CONFIG_DIR
+
+
+def _app() -> typer.Typer:
+    app = typer.Typer()
+    app.command()(eval_campaign)
+    return app
+
+
+def test_a_two_run_campaign_flies_reports_and_resumes_without_flying_again(tmp_path: Path) -> None:
+    out = tmp_path / "smoke"
+    args = [str(CONFIG_DIR / "campaigns" / "smoke.yaml"), "--out", str(out), "--jobs", "2", "--no-progress"]
+    res = CliRunner().invoke(_app(), args)
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output.splitlines()[0])["flown"] == 2
+    report = (out / "report.md").read_text()
+    assert "| base | nominal | 1 |" in report and "| base | mismatch | 1 |" in report
+    for variant in ("nominal", "mismatch"):
+        d = out / "runs" / "base" / variant / "seed00"
+        m = json.loads((d / "metrics.json").read_text())
+        assert m["outcome"] == "completed" and m["collisions"] == 0
+        # the payload hangs at the drawn initial swing when the planner takes over (bridge mission start)
+        ev = json.loads((d / "eval.json").read_text())
+        theta, phi = m["resolved"]["initial_swing_rad"]
+        drawn = np.degrees(np.arccos(np.cos(theta) * np.cos(phi)))
+        s = ev["series"]
+        seen = np.hypot(s["swing_theta_deg"][0], s["swing_phi_deg"][0])
+        assert abs(seen - drawn) < 1.0, (seen, drawn)
+        assert drawn > 0.5
+    mm = json.loads((out / "runs" / "base" / "mismatch" / "seed00" / "run.json").read_text())
+    assert mm["scenario"]["fidelity"]["payload_mass_scale"] in (0.8, 1.2)
+    again = CliRunner().invoke(_app(), args)
+    assert again.exit_code == 0, again.output
+    assert json.loads(again.output.splitlines()[0]) == {"runs": 2, "flown": 0, "skipped": 2, "wall_s": 0.0}
