@@ -46,6 +46,8 @@ from onboard.safety.fsm import Command, Decision, FlightState, FlightStateMachin
 from onboard.scene import SceneLogger, log_event
 
 MAV_CMD_USER_1 = 31010
+LOCKSTEP_MOCAP_WAIT_S = 3.0        # lock-step: longest wall-clock wait for the period's mocap to arrive
+LOCKSTEP_MOCAP_WAIT_SHORT_S = 0.05  # ... once a wait has timed out, until mocap flows again
 PHASE_LOCK_WAIT_S = 0.012  # longest wait for a mocap frame after the nominal tick (one 120 Hz frame + margin)
 DEFAULT_PERSON_SIZE_M = (0.5, 0.5, 1.8)
 
@@ -111,6 +113,7 @@ class Onboard:
         self._lock = threading.RLock()          # estimator, tracker, pending frames: mocap thread vs loop
         self._frame_event = threading.Event()   # set when a new vehicle frame reached the estimator
         self._now_s = -math.inf
+        self._mocap_wait_s = LOCKSTEP_MOCAP_WAIT_S
         self._last_vehicle_pose: wire.MocapPose | None = None
         self._last_vehicle_rx = -math.inf
         self._yaw_ned: float | None = (math.radians(config.hold_yaw_ned_deg)
@@ -497,11 +500,16 @@ class Onboard:
         # the period's mocap frames were published before the marker (MOCAP_SEQ says up to which one):
         # wait until they have come through (the ground station relays them), so that simulated time never
         # runs ahead of the mocap stream however loaded the machine is
-        wait_until = time.monotonic() + 3.0
+        wait_until = time.monotonic() + self._mocap_wait_s
         while self.ground.max_frame_seq < tel.mocap_seq and time.monotonic() < wait_until:
             time.sleep(0.0002)
         if self.ground.max_frame_seq < tel.mocap_seq:
-            self._event(f"lock-step: mocap frame {tel.mocap_seq} not delivered within 3 s")
+            if self._mocap_wait_s > LOCKSTEP_MOCAP_WAIT_SHORT_S:
+                self._event(f"lock-step: mocap frame {tel.mocap_seq} not delivered within "
+                            f"{self._mocap_wait_s:.0f} s (relay down?): waiting briefly from now on")
+            self._mocap_wait_s = LOCKSTEP_MOCAP_WAIT_SHORT_S  # a dead relay must not stall simulated time
+        else:
+            self._mocap_wait_s = LOCKSTEP_MOCAP_WAIT_S
 
     def run(self, stop: threading.Event, duration_s: float | None = None) -> dict[str, Any]:
         worker = threading.Thread(target=self._request_worker, args=(stop,), daemon=True)
