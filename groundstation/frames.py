@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from groundstation.config import BodyMap, FrameTransformConfig
+from mavp.frames import quat_multiply
 from mavp.wire import MocapPose, WireError, check_name, decode, encode
 
 PRESETS: dict[str, np.ndarray] = {
@@ -53,16 +54,6 @@ class RawBody:
     capture_unix_s: float | None = None   # wall-clock receipt from the mocap system (end-to-end latency)
 
 
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product, wxyz."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw])
-
-
 class FrameTransform:
     """Applies one :class:`FrameTransformConfig` (see the module docstring for the math)."""
 
@@ -84,9 +75,9 @@ class FrameTransform:
         return (x, y, z)
 
     def orientation(self, q_wxyz: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
-        q = _qmul(self.q_r, np.asarray(q_wxyz, float))
+        q = quat_multiply(self.q_r, np.asarray(q_wxyz, float))
         if self.body_axes == "world":
-            q = _qmul(q, self.q_r_conj)
+            q = quat_multiply(q, self.q_r_conj)
         n = float(np.linalg.norm(q))
         if n > 0 and math.isfinite(n):
             q = q / n   # float32 rotations of the mocap SDKs are unit to ~1e-7 only

@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from mavp import frames
+from mavp.flightlog import jsonable
 from mavp.wire import alive_key, mocap_key, sim_mocap_key
 from onboard.model import hover_state, load_vehicle
 from onboard.model.layout import SWING, SWING_RATE
@@ -69,20 +70,6 @@ from sim_bridge.world import World
 MAX_LAG_S = 0.25
 TRAJECTORY_PERIOD_S = 0.02  # the truth trajectory written to --truth-out (50 Hz: time-to-goal to 20 ms)
 LOCKSTEP_MARKERS = ("ATTITUDE", "LOCAL_POSITION_NED")
-
-
-def _finite_or_none(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {str(k): _finite_or_none(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite_or_none(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _finite_or_none(obj.tolist())
-    if isinstance(obj, np.floating | np.integer):
-        return _finite_or_none(obj.item())
-    return obj
 
 
 class Bridge:
@@ -303,7 +290,7 @@ class Bridge:
     # --- end --------------------------------------------------------------------------------------
     def truth_report(self) -> dict[str, Any]:
         p = self.plant
-        return _finite_or_none({
+        return jsonable({
             "sim_time_s": p.t_s,
             "mission_start_s": self.mission_start_s,
             "clock": "lockstep" if self.lockstep else "realtime",

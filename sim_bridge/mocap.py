@@ -38,10 +38,11 @@ from typing import Any, Protocol
 import msgspec
 import numpy as np
 
+from mavp.frames import quat_multiply
 from mavp.wire import MocapPose, check_name, encode, mocap_key
 from onboard.model import VehicleParams
 from sim_bridge.fidelity import MocapConfig
-from sim_bridge.plant import quat_from_rotvec, quat_multiply, quat_rotate
+from sim_bridge.plant import quat_from_rotvec, quat_rotate
 from sim_bridge.world import ObstacleTruth
 
 Frame = list[MocapPose]

@@ -68,6 +68,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mavp.frames import quat_multiply
 from onboard.model import NU, NW, NX, VehicleParams, payload_position, swing_from_positions
 from onboard.model.dynamics import casadi_functions, control_force, input_model
 from onboard.model.integrators import rk4, step_function
@@ -87,15 +88,6 @@ class PlantInputError(ValueError):
 
 
 # --- quaternions (w, x, y, z), Hamilton product -----------------------------------------------------
-def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return np.array([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw])
-
-
 def quat_from_rotvec(v: np.ndarray) -> np.ndarray:
     """exp of a rotation vector [rad] as a unit quaternion (w, x, y, z)."""
     v = np.asarray(v, float)
