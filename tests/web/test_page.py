@@ -84,8 +84,9 @@ def test_an_operator_takes_off_sets_a_goal_by_clicking_sees_a_refusal_and_lands_
             # a click on the top view sets a goal that the onboard side accepts and flies to
             m_per_px = float(driver.execute_script("return window.mavp.top.mPerPx"))
             x, y = click_world(driver, 1.0, 0.5)
-            wait_for(lambda: verdict(driver) == "accepted", 15, "the goal's verdict", run)
-            assert text_of(driver, "reply").startswith("goal (") and "accepted" in text_of(driver, "reply")
+            # (the verdict box may still show the take-off's "accepted" until the goal's reply is in)
+            wait_for(lambda: text_of(driver, "reply").startswith("goal (") and verdict(driver) == "accepted"
+                     and "accepted" in text_of(driver, "reply"), 15, "the goal's verdict", run)
             wait_for(lambda: state(client).goal_enu_m is not None and goal_of(client)[0] > 0.5, 10,
                      "the onboard goal", run)
             goal = goal_of(client)
