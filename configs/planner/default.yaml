@@ -31,11 +31,21 @@ obstacles:
   buffer_m: 0.2             # beta_o (> quadrotor radius 0.15 m, payload 0.089 m; vehicles/bebop2.yaml)
   expanded_buffer_m: 1.0    # beta_e of the potential field ellipsoid S_e
   cable_buffer_m: 0.0       # the cable has negligible cross-section (II-D.3)
+  planar_field: true        # ours: an obstacle spanning the room's height (a person) repels horizontally only;
+                            # eq 29's vertical gradient drove plans onto the ceiling / the payload onto the floor
+  reflect_at_walls: true    # ours: predictions reflect at the walls (people stay in the room); false: thesis
 steering:
   enabled: false            # used only in V-A1; n_d = 8 there
   directions: 8
   range_m: 3.5
   speed_eps_m_s: 0.1        # smoothing of the velocity heading at v = 0 (ours)
+deadlock:                   # ours: break a symmetric stall (an obstacle exactly on the line to the goal)
+  enabled: true
+  speed_m_s: 0.2            # stalled: horizontal speed below this ...
+  progress_m: 0.1           # ... the plan ends < this much closer to the goal than it starts ...
+  goal_distance_m: 0.4      # ... the goal is farther than this ...
+  cycles: 6                 # ... for this many periods: then one warm start tilting sideways
+  tilt_deg: 4.0             # (away from the obstacle's centre, else the roomier side, else left)
 solver:
   method: rti               # Gauss-Newton RTI on a structured QP (HPIPM); "ipopt" is the reference
   max_iterations: 1         # SQP iterations per control period (1: real-time iteration)
@@ -45,6 +55,8 @@ solver:
   qp_backend: hpipm         # HPIPM called directly (onboard/planner/hpipm.py); "casadi": casadi's conic interface
   qp_mode: balance          # HPIPM mode: ~10 IPM iterations, at most ~18 on 27 hard 8-person QPs (speed: 12, up to 61)
   qp_retry_mode: robust     # a failed QP is retried once in this mode before the solve counts as failed
+  relax_state_bounds: true  # ours: then once more without the state bounds (always feasible: all else is soft);
+                            # a 50 deg swing at 4 rad/s cannot be stopped before 60 deg -> 'planner failed 5x'
   qp_mu0: 1.0e3             # initial barrier: fewest iterations of 1e1..1e5 on the same 27 QPs (direct backend)
   qp_tolerance: 1.0e-6
   qp_max_iterations: 50

@@ -75,6 +75,13 @@ class Obstacles(StrictModel):
     buffer_m: float = Field(default=0.2, ge=0, description="beta_o of S_o (> body radius r_c)")
     expanded_buffer_m: float = Field(default=1.0, ge=0, description="beta_e of S_e (>> beta_o)")
     cable_buffer_m: float = Field(default=0.0, ge=0, description="buffer of the cable's S_o (thesis: 0)")
+    planar_field: bool = Field(
+        default=True, description="ours: an obstacle whose S_o spans the room's height (nothing passes over or "
+        "under it) repels horizontally only (S_e's vertical semi-axis made very long): the vertical part of "
+        "eq 29's gradient pushed plans onto the ceiling or the payload onto the floor")
+    reflect_at_walls: bool = Field(
+        default=True, description="ours: predict obstacles at constant velocity reflected at the workspace "
+        "walls (their footprint stays inside), as people in a room turn back; false: straight on (thesis)")
 
 
 class Steering(StrictModel):
@@ -84,6 +91,23 @@ class Steering(StrictModel):
     directions: int = Field(default=8, ge=3, le=72, description="n_d candidate directions")
     range_m: float = Field(default=3.5, gt=0, description="free-direction look-ahead range")
     speed_eps_m_s: float = Field(default=0.1, gt=0, description="smoothing of the heading at v = 0")
+
+
+class Deadlock(StrictModel):
+    """Breaking a symmetric stall (ours; :meth:`onboard.planner.planner.Planner._stall_guess`). An obstacle
+    exactly on the line to the goal is a saddle of eq 26-29: the potential field has no lateral gradient
+    there, so a local method (RTI warm-started from its own shifted plan) halts in front of it for as long as
+    the symmetry lasts (for ever on an exact model). After ``cycles`` stalled periods the next warm start is
+    replaced by a rollout that tilts sideways (the side away from the obstacle's centre, else the roomier
+    side, else left: deterministic); from there the Gauss-Newton model sees a lateral gradient and commits."""
+
+    enabled: bool = True
+    speed_m_s: float = Field(default=0.2, gt=0, description="stalled: horizontal speed below this")
+    progress_m: float = Field(default=0.1, ge=0, description="and the plan ends less than this much closer to "
+                              "the goal than it starts")
+    goal_distance_m: float = Field(default=0.4, gt=0, description="and the goal is farther than this")
+    cycles: int = Field(default=6, ge=1, description="stalled periods in a row before the biased guess")
+    tilt_deg: float = Field(default=4.0, gt=0, description="sideways tilt of the biased guess")
 
 
 class SolverMethod(StrEnum):
@@ -107,6 +131,10 @@ class Solver(StrictModel):
     qp_mode: Literal["speed_abs", "speed", "balance", "robust"] = "balance"
     qp_retry_mode: Literal["speed_abs", "speed", "balance", "robust", "none"] = Field(
         default="robust", description="HPIPM mode of a second attempt when the first QP fails")
+    relax_state_bounds: bool = Field(
+        default=True, description="when both attempts fail, solve the QP once more without the state bounds "
+        "(eq 35): all other constraints are soft, so it is always feasible; a measured state near a bound "
+        "(large swing, fast) no longer leaves the vehicle without a plan")
     qp_mu0: float = Field(default=1.0e3, gt=0, description="HPIPM initial barrier")
     qp_tolerance: float = Field(default=1e-6, gt=0, description="HPIPM residual tolerances")
     qp_max_iterations: int = Field(default=50, ge=1)
@@ -130,6 +158,7 @@ class PlannerConfig(StrictModel):
     workspace: Workspace = Workspace()
     obstacles: Obstacles = Obstacles()
     steering: Steering = Steering()
+    deadlock: Deadlock = Deadlock()
     solver: Solver = Solver()
 
     def replace(self, **changes: object) -> PlannerConfig:

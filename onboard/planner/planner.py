@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from onboard.model.layout import NU, NX, POS
+from onboard.model.layout import NU, NX, POS, VEL
 from onboard.model.params import VehicleParams
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
 from onboard.planner.codegen import NumpyCall
@@ -80,6 +80,23 @@ class Planner:
         self._goal: np.ndarray | None = None
         self._start: np.ndarray | None = None
         self._seed: Iterate | None = None
+        self._stalled = 0
+        self._tilt_to_accel = self._input_map()
+
+    def _input_map(self) -> np.ndarray:
+        """M (2, 2): horizontal velocity gained per unit [pitch, roll] command from hover (the one model's
+        F, yaw as modelled), so a sideways tilt for :meth:`_stall_guess` is found without re-deriving signs."""
+        pr = self.problem
+        x = np.zeros(NX)
+        M = np.zeros((2, 2))
+        for j in range(2):
+            u = np.zeros(NU)
+            u[j] = 1e-2
+            xk = x.copy()
+            for _ in range(10):
+                xk = np.asarray(pr.dynamics(xk, u, pr.pv), float).ravel()
+            M[:, j] = xk[VEL][:2] / 1e-2
+        return M
 
     def seed(self, plan: PlanResult) -> None:
         """Warm-start the next solve from ``plan`` as it is (not shifted): for solving the same state
@@ -92,6 +109,7 @@ class Planner:
         """Forget the warm start, the remembered start and the failure count (e.g. after a mode change)."""
         self._prev, self._prev_U, self._failures, self._goal, self._start = None, None, 0, None, None
         self._seed = None
+        self._stalled = 0
 
     @property
     def consecutive_failures(self) -> int:
@@ -120,12 +138,70 @@ class Planner:
         sp = pr.parameters(x0, goal, start, obstacles, weights)
         budget = t_budget_s if t_budget_s is not None else self.config.solver.time_budget_s
         guess = self._guess(x0)
+        biased = self._stalled >= self.config.deadlock.cycles and self.config.deadlock.enabled
+        if biased:
+            guess = self._stall_guess(x0, goal, obstacles, sp, guess)
+            self._stalled = 0
         try:
             raw = self.method.solve(x0, sp.P, guess, budget)
         except RuntimeError as exc:  # a solver plugin error: a failed solve, not a crash of the loop
             raw = RawOutcome(iterate=guess, ok=False, converged=False, out_of_time=False, iterations=0,
                              message=f"{self.method.name} raised: {exc}")
-        return self._result(x0, sp, raw, guess, budget, t0)
+        if biased:
+            raw = RawOutcome(iterate=raw.iterate, ok=raw.ok, converged=raw.converged, out_of_time=raw.out_of_time,
+                             iterations=raw.iterations, message=f"{raw.message}, stall: sideways guess")
+        res = self._result(x0, sp, raw, guess, budget, t0)
+        self._stalled = self._stalled + 1 if self._is_stalled(x0, goal, sp, res) else 0
+        return res
+
+    # --- deadlock (a symmetric stall in front of an obstacle) --------------------------------------------
+    def _is_stalled(self, x0: np.ndarray, goal: np.ndarray, sp: StageParameters, res: PlanResult) -> bool:
+        """Slow, far from the goal, with obstacles in the slots, and the fresh plan barely gets closer."""
+        dc = self.config.deadlock
+        if not (dc.enabled and res.status.fresh and sp.used):
+            return False
+        d0 = float(np.linalg.norm(x0[POS] - goal))
+        dN = float(np.linalg.norm(res.x_traj[-1, POS] - goal))
+        return bool(np.linalg.norm(x0[VEL][:2]) < dc.speed_m_s and d0 > dc.goal_distance_m
+                    and d0 - dN < dc.progress_m)
+
+    def stall_side(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate],
+                   used: Sequence[str]) -> np.ndarray:
+        """Unit horizontal direction (2,) of the sideways guess: normal to the line to the goal, on the side
+        away from the nearest used obstacle's centre; with that centre on the line (|offset| < 1 cm) the
+        side with more room to the walls; a tie: left of the goal direction."""
+        p = x0[POS][:2]
+        e = np.asarray(goal, float)[:2] - p
+        e = e / max(float(np.linalg.norm(e)), 1e-9)
+        n = np.array([-e[1], e[0]])  # left
+        near = [o for o in obstacles if o.name in used]
+        if near:
+            c = min(near, key=lambda o: float(np.linalg.norm(o.center_enu_m[:2] - p))).center_enu_m[:2]
+            off = float(n @ (c - p))
+            if abs(off) >= 1e-2:
+                return -np.sign(off) * n
+        ws = self.config.workspace
+        lo, hi = np.array(ws.min_enu_m[:2]), np.array(ws.max_enu_m[:2])
+
+        def room(d: np.ndarray) -> float:  # distance from p to the wall along d
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.where(d > 1e-9, (hi - p) / d, np.where(d < -1e-9, (lo - p) / d, np.inf))
+            return float(np.min(t))
+
+        return -n if room(-n) > room(n) + 1e-2 else n
+
+    def _stall_guess(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate],
+                     sp: StageParameters, guess: Iterate) -> Iterate:
+        """The warm start replaced by a rollout of the guess's inputs plus a sideways tilt (deadlock.tilt_deg
+        along :meth:`stall_side`) over the first half of the horizon."""
+        pr = self.problem
+        side = self.stall_side(x0, goal, obstacles, sp.used)
+        tilt = np.linalg.solve(self._tilt_to_accel, side)
+        tilt *= np.radians(self.config.deadlock.tilt_deg) / max(float(np.max(np.abs(tilt))), 1e-12)
+        U = np.array(guess.U, float)
+        U[:2, :max(1, pr.N // 2)] += tilt[:, None]
+        U = np.clip(U, pr.u_lb[:, None], pr.u_ub[:, None])
+        return Iterate(X=self._assess(x0, U, None, None).X, U=U, S=np.zeros((NS, pr.N + 1)))
 
     def _guess(self, x0: np.ndarray) -> Iterate:
         N = self.problem.N

@@ -31,7 +31,16 @@ Constraints for k = 1..N (x_0 is given; its slack s_0 is the *physical* violatio
 
 a_j in {0, 1} switches a slot on or off by parameter, so the problem keeps its shape at run time.
 d_o is the ellipsoid's quadric (SEED-NOTES erratum 8), S_o has semi-axes sqrt(3)/2 (u, v, w) + beta_o,
-S_e the same with beta_e; obstacles move at constant velocity over the horizon.
+S_e the same with beta_e; obstacles move at constant velocity over the horizon (ours, ``reflect_at_walls``:
+reflected at the workspace walls, as people in a room turn back).
+
+Planar field (ours, ``obstacles.planar_field``): when an obstacle's S_o spans the room's height for the
+whole system (a person 1.8 m tall: S_o from -0.86 to 2.66 m; with the 0.77 m cable nothing can pass over
+or under it, :meth:`PlannerProblem.blocks_height`), S_e's vertical semi-axis is made very long, so eq 29
+repels horizontally only. Otherwise its gradient also has a vertical part, which drove the vehicle up
+onto the ceiling (quadrotor above the person's centre) or the payload down onto the floor (payload below
+it): a direction that never leads around the obstacle, along which the plan then rode a workspace bound
+and breached it when the swing grew. The collision ellipsoid S_o (eq 37) is unchanged.
 """
 
 from __future__ import annotations
@@ -57,6 +66,7 @@ FREE_STAGES = 3             # stages 1..FREE_STAGES carry no state bounds (eq 35
 NS = 3                      # slacks per stage: [s_c (collision), s_q (quad workspace), s_l (payload ws)]
 SLOT_FIELDS = 13            # centre (3), axes S_o (3), axes S_o cable (3), axes S_e (3), active (1)
 PARKED_CENTER = np.array([100.0, 100.0, 100.0])   # where an empty slot sits (masked by a_j = 0 anyway)
+PLANAR_AXIS_M = 1.0e3       # S_e's vertical semi-axis for an obstacle spanning the room's height (planar field)
 BODIES = ("quadrotor", "payload", "cable")
 _L_IDX = PARAM_NAMES.index("l")
 
@@ -260,6 +270,33 @@ class PlannerProblem:
         """How far a state lies outside the state bounds (eq 35), 0 inside."""
         return float(max(0.0, np.max(self.x_lb - x), np.max(x - self.x_ub)))
 
+    def blocks_height(self, center_z_m: float, semi_axis_z_m: float) -> bool:
+        """Whether an obstacle's S_o spans the room's height for the whole system: passing over needs the
+        payload (a cable length l below the quadrotor) above its top, so top >= z_max - l forbids it;
+        passing under needs the quadrotor below its bottom, forbidden by bottom <= z_min + l."""
+        z_lo, z_hi = self.config.workspace.min_enu_m[2], self.config.workspace.max_enu_m[2]
+        l_c = self.vehicle.cable_length_m
+        return center_z_m + semi_axis_z_m >= z_hi - l_c and center_z_m - semi_axis_z_m <= z_lo + l_c
+
+    def predict(self, ob: ObstacleEstimate, t: np.ndarray) -> np.ndarray:
+        """Predicted centres (3, len(t)): constant velocity (III-C.5); with ``obstacles.reflect_at_walls``
+        reflected elastically where the obstacle's footprint meets a workspace wall (people stay in the
+        room: a person walking at a wall comes back instead of vanishing through it)."""
+        c = ob.center_enu_m[:, None] + ob.vel_enu_m_s[:, None] * t[None, :]
+        if not self.config.obstacles.reflect_at_walls:
+            return c
+        ws = self.config.workspace
+        for i in range(2):  # horizontal walls only
+            lo = ws.min_enu_m[i] + 0.5 * ob.size_m[i]
+            hi = ws.max_enu_m[i] - 0.5 * ob.size_m[i]
+            x0 = float(ob.center_enu_m[i])
+            if hi <= lo or not lo <= x0 <= hi or ob.vel_enu_m_s[i] == 0.0:
+                continue  # no room to move in, or already outside (e.g. a pole in a wall): as predicted
+            span = hi - lo
+            u = np.mod(c[i] - lo, 2 * span)       # unfolded coordinate, period 2 span
+            c[i] = lo + np.where(u <= span, u, 2 * span - u)
+        return c
+
     def parameters(self, x0: np.ndarray, goal_enu_m: Vec3, start_enu_m: Vec3,
                    obstacles: Sequence[ObstacleEstimate], weights: dict[str, float] | None = None,
                    ) -> StageParameters:
@@ -293,11 +330,14 @@ class PlannerProblem:
             o0 = L.slot(j)
             if j < len(kept):
                 ob = kept[j]
-                P[o0:o0 + 3] = ob.center_enu_m[:, None] + ob.vel_enu_m_s[:, None] * t[None, :]
-                P[o0 + 3:o0 + 6] = ellipsoid_axes_from_cuboid(ob.size_m, oc.buffer_m)[:, None]
+                P[o0:o0 + 3] = self.predict(ob, t)
+                ax_o = ellipsoid_axes_from_cuboid(ob.size_m, oc.buffer_m)
+                P[o0 + 3:o0 + 6] = ax_o[:, None]
                 P[o0 + 6:o0 + 9] = ellipsoid_axes_from_cuboid(ob.size_m, oc.cable_buffer_m)[:, None]
                 ax_e = ellipsoid_axes_from_cuboid(ob.size_m, oc.expanded_buffer_m)
                 P[o0 + 9:o0 + 12] = ax_e[:, None]
+                if oc.planar_field and self.blocks_height(ob.center_enu_m[2], ax_o[2]):
+                    P[o0 + 11] = PLANAR_AXIS_M
                 P[o0 + 12] = 1.0
                 axes_e.append(ax_e)
             else:

@@ -38,6 +38,7 @@ from onboard.planner.hpipm import StructuredQp
 from onboard.planner.problem import FREE_STAGES, NS, SLOT_FIELDS, PlannerProblem
 
 NV = NU + NS  # controls of a QP stage: input step and next stage's slacks
+RELAXED_NOTE = ", state bounds relaxed"  # in a solve's message when the last QP attempt dropped them
 
 
 class RtiMethod:
@@ -219,9 +220,10 @@ class RtiMethod:
         self._slot_rows = np.arange(K3, dtype=np.int32).reshape(pr.K, 3)
         self._active_idx = np.array([pr.layout.slot(j) + SLOT_FIELDS - 1 for j in range(pr.K)])
         c = self.cfg
-        self.dqp = {mode: StructuredQp(pr.N, NX, NV, pr.ng, self.idxbx, NS, lg_mask, ug_mask, mode, c.qp_mu0,
-                                       c.qp_max_iterations, c.qp_tolerance, progress)
-                    for mode in dict.fromkeys([c.qp_mode, c.qp_retry_mode]) if mode != "none"}
+        self.dqp: dict[str, StructuredQp] = {
+            mode: StructuredQp(pr.N, NX, NV, pr.ng, self.idxbx, NS, lg_mask, ug_mask, mode, c.qp_mu0,
+                               c.qp_max_iterations, c.qp_tolerance, progress)
+            for mode in dict.fromkeys([c.qp_mode, c.qp_retry_mode]) if mode != "none"}
 
     def _solve_direct(self, X: np.ndarray, U: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, int, str]:
         """Linearise, solve the structured QP with only the active slots' rows, return y in the casadi
@@ -232,20 +234,35 @@ class RtiMethod:
         active = P[self._active_idx, 0] > 0.5
         rows = np.concatenate([self._slot_rows[active].ravel(), self._ws_rows])
         status, msg = -1, "no QP mode"
-        for mode in (self.cfg.qp_mode, self.cfg.qp_retry_mode):
-            if mode == "none":
-                break
+        inf = self.cfg.qp_inf
+        for mode, relaxed in self._attempts():
+            lbx, ubx = (np.full_like(bl["lbx"], -inf), np.full_like(bl["ubx"], inf)) if relaxed \
+                else (bl["lbx"], bl["ubx"])
             u, x, status, iters, _res = self.dqp[mode].solve(
                 bl["A"], bl["B"], bl["b"], bl["Q"], bl["S"], bl["R"], bl["q"], bl["r"], bl["C"], bl["D"],
-                bl["lg"], bl["ug"], rows, bl["lbx"], bl["ubx"], bl["lbu"], bl["ubu"])
+                bl["lg"], bl["ug"], rows, lbx, ubx, bl["lbu"], bl["ubu"])
             if status == 0 and np.all(np.isfinite(u)) and np.all(np.isfinite(x)):
                 y = np.empty(self.n_y)
                 y[self._ix] = x[1:].T
                 y[self._iu] = u[:, :NU].T
                 y[self._is] = u[:, NU:].T
-                return y, 0, f"hpipm {mode} ok ({iters} QP iterations)"
+                return y, 0, f"hpipm {mode} ok ({iters} QP iterations){RELAXED_NOTE if relaxed else ''}"
             msg = f"hpipm status {status}"
         return np.full(self.n_y, np.nan), status if status != 0 else -1, msg
+
+    def _attempts(self) -> list[tuple[str, bool]]:
+        """QP attempts in order, (HPIPM mode, state bounds relaxed): the configured mode, the retry mode, and
+        with ``solver.relax_state_bounds`` a last one without the state bounds (eq 35). Every other row is soft
+        (slacks) and the inputs' box holds du = 0, so that last QP is always feasible: the bounds, meant to
+        catch a diverging plan, cannot leave the vehicle without a plan when the measured state is near them
+        (a 50 deg swing at 4 rad/s cannot be stopped before 60 deg with 15 deg of tilt)."""
+        modes: list[str] = [self.cfg.qp_mode]
+        if self.cfg.qp_retry_mode != "none":
+            modes.append(self.cfg.qp_retry_mode)
+        out: list[tuple[str, bool]] = [(m, False) for m in modes]
+        if self.cfg.relax_state_bounds:
+            out.append((modes[-1], True))
+        return out
 
     def _qp_solver(self, mode: str) -> ca.Function:
         c, tol = self.cfg, self.cfg.qp_tolerance
@@ -254,16 +271,24 @@ class RtiMethod:
         return ca.conic(f"mavp_rti_qp_{mode}", "hpipm", self._qp_struct, {**self._qp_dims, "hpipm": hp})
 
     def _solve_qp(self, args: dict) -> tuple[np.ndarray, int, str]:
-        """Solve one QP; retry once in the retry mode when the first attempt fails."""
-        for solver in (self.qp, self.qp_retry):
-            if solver is None:
-                break
+        """Solve one QP; retry in the retry mode when the first attempt fails, then without the state bounds
+        (:meth:`_attempts`)."""
+        solvers: dict[str, ca.Function | None] = {self.cfg.qp_mode: self.qp, self.cfg.qp_retry_mode: self.qp_retry}
+        for mode, relaxed in self._attempts():
+            solver = solvers[mode]
+            assert solver is not None
+            if relaxed:
+                inf, lbx, ubx = self.cfg.qp_inf, np.array(args["lbx"], float).ravel(), \
+                    np.array(args["ubx"], float).ravel()
+                lbx[self._ix], ubx[self._ix] = -inf, inf
+                args = {**args, "lbx": lbx, "ubx": ubx}
             sol = solver(**args)
             st = solver.stats()
             status = int(st.get("return_status", -1))
             y = np.asarray(sol["x"], float).ravel()
             if status == 0 and np.all(np.isfinite(y)):
-                return y, status, f"hpipm {solver.name()[12:]} ok ({st.get('iter_count', '?')} QP iterations)"
+                return y, status, (f"hpipm {solver.name()[12:]} ok ({st.get('iter_count', '?')} QP iterations)"
+                                   f"{RELAXED_NOTE if relaxed else ''}")
         return y, status, f"hpipm status {status}"
 
     # --- solve -----------------------------------------------------------------------------------

@@ -7,6 +7,7 @@ import pytest
 
 from onboard.model import hover_state, payload_position, step
 from onboard.model.geometry import cable_cpa, ellipsoid_axes_from_cuboid, quadric
+from onboard.planner.config import PlannerConfig
 from onboard.planner.metrics import clearance_m, time_to_goal
 from onboard.planner.planner import Planner, PlannerInputError
 from onboard.planner.types import PlanStatus
@@ -58,8 +59,13 @@ def test_a_start_inside_an_ellipsoid_returns_a_flagged_plan_that_uses_slack(smal
     assert res.consecutive_failures == 0
 
 
+def _hard_bounds(cfg: PlannerConfig) -> PlannerConfig:
+    """The state bounds kept hard (no relaxed retry), so a state far beyond them makes the QP fail."""
+    return cfg.replace(solver={**cfg.solver.model_dump(), "relax_state_bounds": False})
+
+
 def test_a_failed_solve_returns_the_shifted_previous_plan_and_counts_failures(small_config, vehicle) -> None:
-    planner = Planner(small_config, vehicle)
+    planner = Planner(_hard_bounds(small_config), vehicle)
     x0 = hover_state((0.0, 0.0, 1.1))
     first = planner.solve(x0, (1.0, 0.0, 1.1))
     assert first.status is PlanStatus.ITERATE
@@ -78,7 +84,7 @@ def test_a_failed_solve_returns_the_shifted_previous_plan_and_counts_failures(sm
 def test_a_first_solve_that_fails_returns_a_hold_plan_not_an_exception(small_config, vehicle) -> None:
     wild = hover_state((0.0, 0.0, 1.1))
     wild[14] = 30.0
-    res = Planner(small_config, vehicle).solve(wild, (1.0, 0.0, 1.1))
+    res = Planner(_hard_bounds(small_config), vehicle).solve(wild, (1.0, 0.0, 1.1))
     assert res.status is PlanStatus.NO_PLAN and res.consecutive_failures == 1
     np.testing.assert_array_equal(res.u_traj, 0.0)
 

@@ -57,15 +57,21 @@ def test_a_converged_plan_satisfies_the_dynamics_and_every_constraint(small_conf
     assert res.x_traj.shape == (cfg.horizon + 1, 16) and res.u_traj.shape == (cfg.horizon, 3)
 
 
-def test_gauss_newton_sqp_and_ipopt_agree_on_cost_and_first_input(small_config, vehicle) -> None:
-    a = Planner(_converged(small_config, "ipopt"), vehicle).solve(X0, GOAL, [PERSON])
-    b = Planner(_converged(small_config, "rti"), vehicle).solve(X0, GOAL, [PERSON])
+@pytest.mark.parametrize("planar", [False, True])
+def test_gauss_newton_sqp_and_ipopt_agree_on_cost_and_first_input(small_config, vehicle, planar: bool) -> None:
+    cfg = small_config.replace(obstacles={**small_config.obstacles.model_dump(), "planar_field": planar})
+    a = Planner(_converged(cfg, "ipopt"), vehicle).solve(X0, GOAL, [PERSON])
+    b = Planner(_converged(cfg, "rti"), vehicle).solve(X0, GOAL, [PERSON])
     assert a.status is PlanStatus.CONVERGED and b.status is PlanStatus.CONVERGED
-    pf_free = Planner(_converged(small_config, "rti"), vehicle).solve(X0, GOAL, [])
+    pf_free = Planner(_converged(cfg, "rti"), vehicle).solve(X0, GOAL, [])
     assert a.cost > pf_free.cost + 1e-3  # the potential field is really in play
     assert b.cost == pytest.approx(a.cost, rel=1e-5)
     np.testing.assert_allclose(b.u0.as_array(), a.u0.as_array(), atol=1e-4)
-    np.testing.assert_allclose(b.x_traj, a.x_traj, atol=1e-3)
+    np.testing.assert_allclose(b.x_traj[:, 6:9], a.x_traj[:, 6:9], atol=1e-3)  # positions [m]
+    # the whole state; the planar field leaves the height nearly free (no vertical pull but the inputs'),
+    # so there the two solvers' stopping points differ more along that flat valley (1.06e-3 in an
+    # input-model state of 0.33 at equal cost to 3e-7)
+    np.testing.assert_allclose(b.x_traj, a.x_traj, atol=2e-3 if planar else 1e-3)
 
 
 def test_with_no_obstacle_the_path_to_a_goal_straight_ahead_is_straight_and_symmetric(small_config,

@@ -1,0 +1,113 @@
+"""Closed-loop failures seen among many movers, each pinned by its cause.
+
+* a fast large swing cannot be stopped before the swing bound: the QP with the state bounds is infeasible
+  ("planner failed 5x" -> hold -> geofence land); the relaxed retry must still give a fresh plan;
+* a person's potential field (eq 29) must not push the plan up or down: nothing passes over or under;
+* a person walking into a wall is predicted to come back (the room keeps people in).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from onboard import model
+from onboard.model.geometry import ellipsoid_axes_from_cuboid
+from onboard.planner.config import PlannerConfig
+from onboard.planner.planner import Planner
+from onboard.planner.problem import PLANAR_AXIS_M, PlannerProblem
+from onboard.planner.rti import RELAXED_NOTE
+from onboard.planner.types import ObstacleEstimate, PlanStatus
+
+from .conftest import person
+
+S = model.STATE_NAMES.index
+
+
+def _with(cfg: PlannerConfig, section: str, **kw: object) -> PlannerConfig:
+    return cfg.replace(**{section: {**getattr(cfg, section).model_dump(), **kw}})
+
+
+def _fast_swing() -> np.ndarray:
+    """A 45 deg swing growing at 4 rad/s: with 15 deg of tilt it overshoots the 60 deg bound (eq 35)."""
+    x0 = model.hover_state((0.0, 0.0, 1.3), swing_rad=(0.0, np.radians(-45.0)), velocity_m_s=(0.0, 0.5, 0.0))
+    x0[S("phi_l_dot_rad_s")] = -4.0
+    return x0
+
+
+def test_a_swing_too_fast_to_stop_inside_its_bound_fails_with_hard_state_bounds(small_config, vehicle) -> None:
+    cfg = _with(small_config, "solver", relax_state_bounds=False)
+    plan = Planner(cfg, vehicle, progress=False).solve(_fast_swing(), (1.0, 0.0, 1.3))
+    assert not plan.status.fresh  # the failure that, five times in a row, made the failsafe hold and land
+
+
+def test_the_relaxed_retry_plans_through_a_swing_too_fast_to_stop(small_config, vehicle) -> None:
+    planner = Planner(small_config, vehicle, progress=False)
+    plan = planner.solve(_fast_swing(), (1.0, 0.0, 1.3))
+    assert plan.status.fresh and RELAXED_NOTE in plan.message, plan.message
+    assert planner.consecutive_failures == 0
+    swing = np.abs(plan.x_traj[:, S("phi_l_rad")])
+    assert swing.max() > np.radians(small_config.limits.swing_angle_max_deg)  # the overshoot is physics
+    assert swing[-1] < swing.max()  # and the plan brings it back
+
+
+def test_the_relaxed_retry_also_works_through_casadis_qp_interface(small_config, vehicle) -> None:
+    cfg = _with(small_config, "solver", qp_backend="casadi")
+    plan = Planner(cfg, vehicle, progress=False).solve(_fast_swing(), (1.0, 0.0, 1.3))
+    assert plan.status.fresh and RELAXED_NOTE in plan.message, plan.message
+
+
+def test_a_person_blocks_the_rooms_height_and_a_low_bar_does_not(small_config, vehicle) -> None:
+    pr = PlannerProblem(small_config, vehicle)
+    b = small_config.obstacles.buffer_m
+    assert pr.blocks_height(0.9, float(ellipsoid_axes_from_cuboid([0.5, 0.5, 1.8], b)[2]))
+    assert not pr.blocks_height(0.93, float(ellipsoid_axes_from_cuboid([0.04, 3.0, 0.04], b)[2]))  # agile bar
+    P = pr.parameters(model.hover_state((0.0, 0.0, 1.0)), (2.0, 0.0, 1.0), (0.0, 0.0, 1.0),
+                      [person("p", 1.0, 0.0)]).P
+    assert P[pr.layout.slot(0) + 11, 0] == PLANAR_AXIS_M  # S_e's vertical semi-axis
+    assert P[pr.layout.slot(0) + 5, 0] < 2.0  # S_o (the collision constraint) keeps its ellipsoid
+
+
+@pytest.mark.parametrize("planar", [True, False])
+def test_a_persons_field_moves_the_plan_up_or_down_only_when_not_planar(small_config, vehicle,
+                                                                        planar: bool) -> None:
+    """Hovering at its goal 1.2 m beside a person, once high (1.8 m) and once low (1.0 m, the payload then
+    hangs below the person's centre): eq 29's full gradient lifts the first plan and sinks the second; the
+    planar field gives the same height profile at both (only the dodge's own coupling remains)."""
+    cfg = _with(small_config, "obstacles", planar_field=planar)
+    planner = Planner(cfg, vehicle, progress=False)
+    dz = {}
+    for z in (1.8, 1.0):
+        planner.reset()
+        x = model.hover_state((0.0, 0.0, z))
+        for _ in range(10):  # a few receding-horizon solves, so the RTI iterate settles
+            plan = planner.solve(x, (0.0, 0.0, z), [person("p", 1.2, 0.0)])
+        assert plan.x_traj[-1, 6] < -0.05  # pushed away from the person in every case
+        dz[z] = plan.x_traj[:, 8] - z
+    if planar:
+        np.testing.assert_allclose(dz[1.8], dz[1.0], atol=1e-3)
+    else:
+        assert dz[1.8][-1] > 0.03 and dz[1.0][-1] < -0.03
+
+
+def test_a_person_walking_into_a_wall_is_predicted_to_come_back(small_config, vehicle) -> None:
+    pr = PlannerProblem(small_config, vehicle)
+    t = np.arange(pr.N + 1) * pr.dt
+    ob = ObstacleEstimate("p", np.array([2.5, 0.0, 0.9]), np.array([1.0, 0.0, 0.0]), np.array([0.5, 0.5, 1.8]))
+    c = pr.predict(ob, t)
+    wall = small_config.workspace.max_enu_m[0] - 0.25  # where its footprint touches the wall
+    assert np.max(c[0]) <= wall + 1e-12
+    np.testing.assert_allclose(c[0, -1], wall - (2.5 + t[-1] - wall))  # elastic reflection
+    far = ObstacleEstimate("q", np.array([0.0, 0.0, 0.9]), np.array([0.5, 0.2, 0.0]), np.array([0.5, 0.5, 1.8]))
+    np.testing.assert_allclose(pr.predict(far, t), far.center_enu_m[:, None] + far.vel_enu_m_s[:, None] * t)
+    straight = PlannerProblem(_with(small_config, "obstacles", reflect_at_walls=False), vehicle)
+    assert straight.predict(ob, t)[0, -1] > small_config.workspace.max_enu_m[0]  # the thesis' prediction
+
+
+def test_a_fresh_plan_follows_from_a_state_where_the_old_planner_failed(small_config, vehicle) -> None:
+    """The state of a logged 'planner failed' cycle (many movers, mismatched plant): swinging 36/40 deg."""
+    x0 = model.hover_state((-1.76, -1.28, 2.38), swing_rad=tuple(np.radians([-36.2, -39.7])),
+                           velocity_m_s=(0.04, 0.51, 0.02))
+    x0[S("theta_l_dot_rad_s")], x0[S("phi_l_dot_rad_s")] = -0.58, -3.6
+    plan = Planner(small_config, vehicle, progress=False).solve(x0, (2.5, 1.0, 1.0))
+    assert plan.status in (PlanStatus.ITERATE, PlanStatus.CONVERGED), plan.message

@@ -1,0 +1,57 @@
+"""A pole exactly on the line to the goal (Table IV's simple task) is a saddle of the NMPC's cost: without
+help the planner halts in front of it for ever; the deadlock breaker must make it go round, on a side it
+chooses deterministically."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from onboard import model
+from onboard.planner.config import PlannerConfig
+from onboard.planner.planner import Planner
+from onboard.planner.types import ObstacleEstimate
+
+POLE = ObstacleEstimate("pole", np.array([0.0, 0.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]))
+GOAL = np.array([1.5, 0.0, 1.0])
+
+
+def _fly(cfg: PlannerConfig, vehicle: model.VehicleParams, seconds: float) -> np.ndarray:
+    """Closed loop on the planner's own model (RK2, as the thesis' simulations): quadrotor positions."""
+    planner = Planner(cfg, vehicle, progress=False)
+    x = model.hover_state((-1.5, 0.0, 1.0))
+    path = []
+    for _ in range(round(seconds / cfg.dt_s)):
+        plan = planner.solve(x, GOAL, [POLE])
+        x = model.step(x, plan.u0.as_array(), cfg.dt_s, "rk2", vehicle)
+        path.append(x[6:9].copy())
+    return np.array(path)
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_the_planner_goes_round_a_pole_on_the_line_only_with_the_deadlock_breaker(small_config, vehicle,
+                                                                                enabled: bool) -> None:
+    cfg = small_config.replace(deadlock={**small_config.deadlock.model_dump(), "enabled": enabled})
+    path = _fly(cfg, vehicle, 7.0)
+    if enabled:
+        assert np.linalg.norm(path[-1] - GOAL) < 0.2
+        assert path[:, 1].max() > 0.3  # round the pole, on the left of the goal direction (+y here)
+    else:
+        assert np.abs(path[:, 1]).max() < 1e-6  # the symmetry holds: it never leaves the line
+        assert path[-1, 0] < -0.8  # stuck in front of the pole's potential field
+
+
+def test_the_sideways_side_is_away_from_the_obstacle_then_the_roomier_side_then_left(small_config,
+                                                                                     vehicle) -> None:
+    planner = Planner(small_config, vehicle, progress=False)
+    x = model.hover_state((-1.5, 0.0, 1.0))
+
+    def pole(y: float) -> ObstacleEstimate:
+        return ObstacleEstimate("pole", np.array([0.0, y, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]))
+
+    np.testing.assert_allclose(planner.stall_side(x, GOAL, [pole(0.1)], ["pole"]), [0.0, -1.0])
+    np.testing.assert_allclose(planner.stall_side(x, GOAL, [pole(-0.1)], ["pole"]), [0.0, 1.0])
+    np.testing.assert_allclose(planner.stall_side(x, GOAL, [pole(0.0)], ["pole"]), [0.0, 1.0])  # a tie: left
+    x_near_left_wall = model.hover_state((-1.5, 1.0, 1.0))
+    goal = np.array([1.5, 1.0, 1.0])
+    np.testing.assert_allclose(planner.stall_side(x_near_left_wall, goal, [pole(1.0)], ["pole"]), [0.0, -1.0])
