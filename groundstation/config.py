@@ -4,7 +4,7 @@ One YAML file, loaded with :func:`mavp.schema.load_yaml` into :class:`GroundConf
 
     vehicle: mavp1                    # wire namespace mavp/<vehicle>/...
     zenoh: {listen: [], connect: [tcp/127.0.0.1:7447]}
-    mocap: {kind: optitrack, hostname: 192.168.1.10, connect_timeout_s: 3.0, frame_timeout_s: 0.5}
+    mocap: {kind: optitrack, hostname: mocap-server.local, connect_timeout_s: 3.0, frame_timeout_s: 0.5}
     frame: {rotation: y_up, translation_m: [0, 0, 0]}      # mocap frame -> ENU (see groundstation.frames)
     bodies: {vehicle: bebop, payload: load, rename: {helmet1: alice}, ignore: [wand]}
     obstacles: [{name: alice, kind: person, size_m: [0.5, 0.5, 1.8]}]

@@ -4,7 +4,7 @@ Why a process and not a thread: ``motioncapture.connect("vicon" | "optitrack", .
 C++ SDK *holding the GIL* when no server answers (measured: a daemon thread's connect froze the whole
 interpreter). In a child process it blocks only itself; the parent's watchdog reports it and can kill it.
 
-    python -m groundstation.mocap_worker '{"kind": "vicon", "hostname": "10.0.0.5", "options": {}}'
+    python -m groundstation.mocap_worker '{"kind": "vicon", "hostname": "mocap-server.local", "options": {}}'
 
 Output, one JSON object a line, on the original stdout (file descriptor 1 is pointed at stderr so that
 anything the SDKs print cannot corrupt the stream)::

@@ -14,7 +14,7 @@ mocap:
   #   replay: the /mocap/<body> records of an MCAP log (log_path, speed, loop)
   #   vicon/optitrack/qualisys/vrpn/mock: through the `motioncapture` package, in a watched child process
   kind: optitrack
-  hostname: 192.168.1.10            # mocap server host[:port]
+  hostname: mocap-server.local      # mocap server host[:port] (your lab network)
   options: {}                       # extra motioncapture options (mock: rigid_bodies: "cf(0,0,1,1,0,0,0)")
   connect_timeout_s: 3.0            # watchdog: a connect still blocked after this is reported unhealthy
   frame_timeout_s: 0.5              # healthy while the last frame is younger than this [s]

@@ -35,7 +35,7 @@ def test_there_is_a_documented_example_config() -> None:
 
 def test_a_misspelled_key_is_refused_with_the_legal_keys_listed(tmp_path: Path) -> None:
     bad = tmp_path / "g.yaml"
-    bad.write_text("vehicle: v1\nmocap:\n  kind: vicon\n  hostnme: 10.0.0.1\n")
+    bad.write_text("vehicle: v1\nmocap:\n  kind: vicon\n  hostnme: mocap-server.local\n")
     with pytest.raises(ConfigError, match=r"hostnme.*did you mean 'hostname'"):
         load_yaml(GroundConfig, bad)
 

@@ -34,7 +34,7 @@ def test_a_frame_shows_mode_flight_state_health_solve_time_clearance_and_events(
     view.on_status(status())
     view.on_event(EventMsg(1.0, "onboard", "goal 7 accepted"))
     view.health.mocap_healthy = False
-    view.health.source_kind, view.health.source_status = "vicon", "no answer from vicon at 10.0.0.5"
+    view.health.source_kind, view.health.source_status = "vicon", "no answer from vicon at mocap-server.local"
     text = render(view)
     for needle in ["GUIDED", "FLYING", "ARMED", "UNHEALTHY", "no answer from vicon", "12.5 ms", "0.42 m",
                    "solved (2 failures)", "goal 7 accepted", "(+0.50, -0.25, +1.20)", "GONE", "3.2 ms"]:
