@@ -35,8 +35,8 @@ from mavp.wire import (
     PlanMsg,
     VehicleState,
     WireError,
-    decode,
     key,
+    sample_handler,
 )
 from onboard.scene import (
     BETA_E_M,
@@ -123,14 +123,10 @@ class LiveScene:
         self._subs.append(MocapSubscriber(session, vehicle, callback=self.on_pose))
 
     def _decoder(self, cls: type, fn: Any) -> Any:
-        def on_sample(sample: Any) -> None:
-            try:
-                msg = decode(bytes(sample.payload.to_bytes()), cls)
-            except WireError:
-                self.malformed += 1
-                return
-            fn(msg)
-        return on_sample
+        return sample_handler(cls, fn, self._count_malformed)
+
+    def _count_malformed(self, _exc: WireError) -> None:
+        self.malformed += 1
 
     def stop(self) -> None:
         for sub in self._subs:

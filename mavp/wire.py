@@ -203,6 +203,19 @@ def decode(payload: bytes, expect: type | tuple[type, ...] | None = None) -> Mes
     return msg
 
 
+def sample_handler(kind: type | tuple[type, ...], on_message: Callable[[Any], None],
+                   on_malformed: Callable[[WireError], None]) -> Callable[[Any], None]:
+    """A Zenoh subscriber callback: decode each sample as ``kind`` and pass it on, or report it malformed."""
+    def on_sample(sample: Any) -> None:
+        try:
+            msg = decode(bytes(sample.payload.to_bytes()), kind)
+        except WireError as exc:
+            on_malformed(exc)
+            return
+        on_message(msg)
+    return on_sample
+
+
 def check_name(name: str, what: str = "name") -> str:
     if not _NAME_RE.match(name):
         raise WireError(f"{what} {name!r} must be 1-64 characters of A-Z a-z 0-9 _ -")

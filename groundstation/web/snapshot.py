@@ -34,8 +34,8 @@ from mavp.wire import (
     StatusMsg,
     VehicleState,
     WireError,
-    decode,
     key,
+    sample_handler,
 )
 from onboard.model.geometry import ellipsoid_axes_from_cuboid
 
@@ -91,15 +91,11 @@ class LiveData:
             self._mocap.close()
             self._mocap = None
 
-    def _decoder(self, cls: type, fn: Callable[[Any], None]) -> Callable[[Any], None]:
-        def on_sample(sample: Any) -> None:
-            try:
-                msg = decode(bytes(sample.payload.to_bytes()), cls)
-            except WireError:
-                self.malformed += 1
-                return
-            fn(msg)
-        return on_sample
+    def _decoder(self, cls: type, fn: Any) -> Any:
+        return sample_handler(cls, fn, self._count_malformed)
+
+    def _count_malformed(self, _exc: WireError) -> None:
+        self.malformed += 1
 
     def on_state(self, msg: VehicleState) -> None:
         self._state_rx = time.monotonic()

@@ -191,7 +191,7 @@ def test_the_stream_carries_the_vehicle_the_plan_and_each_person_with_cuboid_and
 
 def test_the_web_host_must_be_loopback_and_a_taken_port_is_a_clear_error(ground_session: zenoh.Session) -> None:
     with pytest.raises(ConfigError, match="not a loopback address"):
-        load_model(GroundConfig, {"web": {"enabled": True, "host": "0.0.0.0"}})
+        load_model(GroundConfig, {"web": {"enabled": True, "host": "ground-pc.local"}})
     with pytest.raises(ConfigError, match="legal keys"):
         load_model(GroundConfig, {"web": {"enable": True}})
     assert load_model(GroundConfig, {"web": {"host": "::1"}}).web.host == "::1"
