@@ -17,6 +17,7 @@ limits:
   swing_angle_max_deg: 60.0 # not in the thesis: generous, catches a diverging plan only
   swing_rate_max_rad_s: 8.0 # not in the thesis: likewise
   speed_max_m_s: 4.0        # not in the thesis: per axis; terminal speed at 15 deg tilt is 4.8 m/s
+  disturbance_max_n: 0.5    # ours: the estimator's external-force estimate enters the model clipped to this
 workspace:                  # Section IV-B: 6.0 x 3.0 x 2.6 m, origin at the floor centre, ENU [m]
   min_enu_m: [-3.0, -1.5, 0.0]
   max_enu_m: [3.0, 1.5, 2.6]

@@ -170,6 +170,8 @@ def casadi_functions() -> dict[str, ca.Function]:
     }
 
 
-def symbolic_derivative(x: ca.SX | ca.MX, u: ca.SX | ca.MX, p: ca.SX | ca.MX) -> ca.SX | ca.MX:
-    """f(x, u, p) with no disturbance, for embedding in an NLP (works on SX and MX)."""
-    return casadi_functions()["f"](x, u, p, ca.DM.zeros(NW))
+def symbolic_derivative(x: ca.SX | ca.MX, u: ca.SX | ca.MX, p: ca.SX | ca.MX,
+                        w: ca.SX | ca.MX | None = None) -> ca.SX | ca.MX:
+    """f(x, u, p, w) for embedding in an NLP (works on SX and MX); ``w`` (6) the external forces
+    [on the quadrotor, on the payload] ENU [N], None: none."""
+    return casadi_functions()["f"](x, u, p, ca.DM.zeros(NW) if w is None else w)

@@ -43,6 +43,9 @@ class Limits(StrictModel):
     swing_angle_max_deg: float = Field(default=60.0, gt=0, lt=89, description="|theta_l|, |phi_l|")
     swing_rate_max_rad_s: float = Field(default=8.0, gt=0, description="|theta_l_dot|, |phi_l_dot|")
     speed_max_m_s: float = Field(default=4.0, gt=0, description="|vx|, |vy|, |vz| of the quadrotor")
+    disturbance_max_n: float = Field(
+        default=0.5, ge=0, description="ours: |external force| per axis the planner's model accepts from the "
+        "estimator (offset-free MPC; 0.5 N tilts a 0.51 kg system ~6 deg); larger estimates are clipped")
 
 
 class Workspace(StrictModel):
@@ -108,6 +111,10 @@ class Deadlock(StrictModel):
     goal_distance_m: float = Field(default=0.4, gt=0, description="and the goal is farther than this")
     cycles: int = Field(default=6, ge=1, description="stalled periods in a row before the biased guess")
     tilt_deg: float = Field(default=4.0, gt=0, description="sideways tilt of the biased guess")
+    symmetric_offset_m: float = Field(
+        default=0.02, ge=0, description="ours: do not wait for the stall when it is certain: an obstacle ahead "
+        "whose centre lies within this distance of the line to the goal, and a fresh plan that deviates less than "
+        "this from that line, take the biased guess at once (0: off)")
 
 
 class SolverMethod(StrEnum):

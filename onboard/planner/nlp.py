@@ -79,7 +79,7 @@ class IpoptMethod:
         U, X1, S1 = Z[0:NU, :], Z[NU:NU + NX, :], Z[NU + NX:, :]
         X = ca.horzcat(x0, X1)
         J = pr.objective(X, U, ca.horzcat(ca.SX.zeros(NS, 1), S1), P, pv)
-        Fk = pr.dynamics.map(N)(X[:, :N], U, pv)
+        Fk = pr.dynamics.map(N)(X[:, :N], U, P[:, :N], pv)
         Gk = pr.path_constraints.map(N)(X1, S1, P[:, 1:], pv)
         g = ca.reshape(ca.vertcat(X1 - Fk, Gk), -1, 1)
         self.ng = NX + pr.ng

@@ -94,7 +94,7 @@ class Planner:
             u[j] = 1e-2
             xk = x.copy()
             for _ in range(10):
-                xk = np.asarray(pr.dynamics(xk, u, pr.pv), float).ravel()
+                xk = np.asarray(pr.dynamics(xk, u, np.zeros(pr.np), pr.pv), float).ravel()
             M[:, j] = xk[VEL][:2] / 1e-2
         return M
 
@@ -118,11 +118,15 @@ class Planner:
     # --- one solve -------------------------------------------------------------------------------
     def solve(self, x0: np.ndarray, goal_enu_m: Vec3, obstacles: Sequence[ObstacleEstimate] = (),
               start_enu_m: Vec3 | None = None, t_budget_s: float | None = None,
-              weights: dict[str, float] | None = None) -> PlanResult:
+              weights: dict[str, float] | None = None,
+              disturbance_n: Sequence[float] | np.ndarray | None = None) -> PlanResult:
         """Plan from the measured state x0 (16,) to ``goal_enu_m`` among ``obstacles``.
 
         ``start_enu_m`` is eq 28's p_start; by default the position at the first solve for this goal.
         ``t_budget_s`` overrides the config's budget; ``weights`` overrides some of its cost weights.
+        ``disturbance_n`` is the estimated external force on the quadrotor, ENU [N] (wind, an unmodelled
+        payload mass): the model carries it over the horizon, which removes the steady offset it would
+        otherwise leave (offset-free MPC). None: the thesis' model, no force.
         """
         t0 = time.perf_counter()
         pr = self.problem
@@ -135,7 +139,10 @@ class Planner:
                 self._start = x0[POS].copy()
             start = self._start
         self._goal = goal
-        sp = pr.parameters(x0, goal, start, obstacles, weights)
+        try:
+            sp = pr.parameters(x0, goal, start, obstacles, weights, disturbance_n)
+        except ValueError as exc:
+            raise PlannerInputError(str(exc)) from None
         budget = t_budget_s if t_budget_s is not None else self.config.solver.time_budget_s
         guess = self._guess(x0)
         biased = self._stalled >= self.config.deadlock.cycles and self.config.deadlock.enabled
@@ -151,7 +158,10 @@ class Planner:
             raw = RawOutcome(iterate=raw.iterate, ok=raw.ok, converged=raw.converged, out_of_time=raw.out_of_time,
                              iterations=raw.iterations, message=f"{raw.message}, stall: sideways guess")
         res = self._result(x0, sp, raw, guess, budget, t0)
-        self._stalled = self._stalled + 1 if self._is_stalled(x0, goal, sp, res) else 0
+        if self._symmetric_block(x0, goal, obstacles, sp, res):
+            self._stalled = self.config.deadlock.cycles
+        else:
+            self._stalled = self._stalled + 1 if self._is_stalled(x0, goal, sp, res) else 0
         return res
 
     # --- deadlock (a symmetric stall in front of an obstacle) --------------------------------------------
@@ -164,6 +174,33 @@ class Planner:
         dN = float(np.linalg.norm(res.x_traj[-1, POS] - goal))
         return bool(np.linalg.norm(x0[VEL][:2]) < dc.speed_m_s and d0 > dc.goal_distance_m
                     and d0 - dN < dc.progress_m)
+
+    def _symmetric_block(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate],
+                         sp: StageParameters, res: PlanResult) -> bool:
+        """A stall that is certain before it happens: a used obstacle ahead, its centre (within
+        ``deadlock.symmetric_offset_m``) on the horizontal line to the goal, and a fresh plan that stays on
+        that line just as closely. The cost has no lateral gradient there (a saddle); waiting for the
+        slow-down only loses time."""
+        dc = self.config.deadlock
+        eps = dc.symmetric_offset_m
+        if not (dc.enabled and eps > 0 and res.status.fresh and sp.used):
+            return False
+        p = x0[POS][:2]
+        e = np.asarray(goal, float)[:2] - p
+        d0 = float(np.linalg.norm(e))
+        if d0 <= dc.goal_distance_m:
+            return False
+        e = e / d0
+        n = np.array([-e[1], e[0]])
+        if float(np.max(np.abs((res.x_traj[:, POS][:, :2] - p) @ n))) >= eps:
+            return False  # the plan already leaves the line: the symmetry is broken
+        for o in obstacles:
+            if o.name not in sp.used:
+                continue
+            c = np.asarray(o.center_enu_m, float)[:2] - p
+            if abs(float(n @ c)) < eps and 0.0 < float(e @ c) < d0:
+                return True
+        return False
 
     def stall_side(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate],
                    used: Sequence[str]) -> np.ndarray:

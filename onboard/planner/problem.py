@@ -56,7 +56,7 @@ from onboard.model.dynamics import symbolic_derivative
 from onboard.model.geometry import cable_cpa, ellipsoid_axes_from_cuboid, quadric
 from onboard.model.integrators import rk2
 from onboard.model.kinematics import cable_vector
-from onboard.model.layout import IDX, NU, NX, POS, SWING, SWING_RATE, VEL
+from onboard.model.layout import IDX, NU, NW, NX, POS, SWING, SWING_RATE, VEL
 from onboard.model.params import N_PARAMS, PARAM_NAMES, VehicleParams
 from onboard.planner.config import PlannerConfig
 from onboard.planner.steering import steering_direction
@@ -84,7 +84,8 @@ class ParamLayout:
     w_slack = 9
     steer_dir = slice(10, 12)
     w_nav_stage = 12
-    obstacles_start = 13
+    disturbance = slice(13, 16)   # external force on the quadrotor, ENU [N] (the estimator's; 0: none)
+    obstacles_start = 16
 
     def __init__(self, slots: int) -> None:
         self.slots = slots
@@ -146,10 +147,13 @@ class PlannerProblem:
     # --- symbolic problem pieces -----------------------------------------------------------------
     @cached_property
     def dynamics(self) -> ca.Function:
-        """F(x, u, pv) -> x_next: one RK2 step of the one model (eq 34)."""
+        """F(x, u, p, pv) -> x_next: one RK2 step of the one model (eq 34) under the stage's external force
+        on the quadrotor p[disturbance] (ours: offset-free MPC with the estimator's force estimate)."""
         x, u, pv = ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("pv", N_PARAMS)
-        xn = rk2(lambda xx, uu: symbolic_derivative(xx, uu, pv), x, u, self.dt)
-        return ca.Function("mavp_planner_F", [x, u, pv], [xn], ["x", "u", "pv"], ["x_next"])
+        p = ca.SX.sym("p", self.np)
+        w = ca.vertcat(p[self.layout.disturbance], ca.SX.zeros(NW - 3))
+        xn = rk2(lambda xx, uu: symbolic_derivative(xx, uu, pv, w), x, u, self.dt)
+        return ca.Function("mavp_planner_F", [x, u, p, pv], [xn], ["x", "u", "p", "pv"], ["x_next"])
 
     def _bodies(self, x: ca.SX, pv: ca.SX) -> tuple[ca.SX, ca.SX]:
         p_q = x[POS]
@@ -241,10 +245,10 @@ class PlannerProblem:
         N = self.N
         x0, U, Xi = ca.MX.sym("x0", NX), ca.MX.sym("U", NU, N), ca.MX.sym("X_it", NX, N + 1)
         P, pv = ca.MX.sym("P", self.np, N + 1), ca.MX.sym("pv", N_PARAMS)
-        X = ca.horzcat(x0, self.dynamics.mapaccum(N)(x0, U, pv))
+        X = ca.horzcat(x0, self.dynamics.mapaccum(N)(x0, U, P[:, :N], pv))
         G = self.path_constraints.map(N + 1)(X, ca.MX.zeros(NS, N + 1), P, pv)
         J0 = self.objective(X, U, ca.MX.zeros(NS, N + 1), P, pv)
-        defect = ca.mmax(ca.fabs(Xi[:, 1:] - self.dynamics.map(N)(Xi[:, :N], U, pv)))
+        defect = ca.mmax(ca.fabs(Xi[:, 1:] - self.dynamics.map(N)(Xi[:, :N], U, P[:, :N], pv)))
         PL = self.payload.map(N + 1)(X, pv)
         return ca.Function("mavp_planner_assess", [x0, U, Xi, P, pv], [X, G, J0, defect, PL],
                            ["x0", "U", "X_it", "P", "pv"], ["X", "G", "J0", "defect", "PL"])
@@ -299,8 +303,9 @@ class PlannerProblem:
 
     def parameters(self, x0: np.ndarray, goal_enu_m: Vec3, start_enu_m: Vec3,
                    obstacles: Sequence[ObstacleEstimate], weights: dict[str, float] | None = None,
-                   ) -> StageParameters:
-        """Stage parameters P (n_p, N+1): goal, normaliser, weights, steering, predicted obstacles.
+                   disturbance_n: Sequence[float] | np.ndarray | None = None) -> StageParameters:
+        """Stage parameters P (n_p, N+1): goal, normaliser, weights, steering, predicted obstacles, and the
+        external force on the quadrotor (held over the horizon, clipped to ``limits.disturbance_max_n``).
 
         Obstacles farther than the detection range from p_q are dropped (III-C.5); of the rest the
         nearest ``slots`` are kept (in name order, so a slot keeps its obstacle between solves). Each is
@@ -318,6 +323,12 @@ class PlannerProblem:
         P[L.nav_scale] = 1.0 / max(float(np.linalg.norm(goal - start)), cfg.nav_min_distance_m) ** 2
         P[L.w_nav], P[L.w_in], P[L.w_pf] = w["navigation"], w["inputs"], w["potential_field"]
         P[L.w_swing], P[L.w_slack], P[L.w_nav_stage] = w["swing"], w["slack"], w["navigation_stage"]
+        if disturbance_n is not None:
+            d = np.asarray(disturbance_n, float).ravel()
+            if d.size != 3 or not np.all(np.isfinite(d)):
+                raise ValueError(f"disturbance_n must be 3 finite numbers [N], got {disturbance_n}")
+            lim = cfg.limits.disturbance_max_n
+            P[L.disturbance] = np.clip(d, -lim, lim)[:, None]
         oc = cfg.obstacles
         in_range = sorted(((float(np.linalg.norm(o.center_enu_m - p_q)), o) for o in obstacles
                            if np.linalg.norm(o.center_enu_m - p_q) <= oc.detection_range_m),

@@ -83,7 +83,7 @@ class RtiMethod:
         reg = self.cfg.regularisation
         r = pr.stage_residual(x, u, p, pv)
         Jr = ca.jacobian(r, ca.vertcat(x, u))
-        F = pr.dynamics(x, u, pv)
+        F = pr.dynamics(x, u, p, pv)
         A, B = ca.jacobian(F, x), ca.jacobian(F, u)
         y = ca.SX.sym("y", NX)  # next state, to differentiate g in it
         g_y = pr.path_constraints(y, s, pn, pv)

@@ -55,3 +55,16 @@ def test_the_sideways_side_is_away_from_the_obstacle_then_the_roomier_side_then_
     x_near_left_wall = model.hover_state((-1.5, 1.0, 1.0))
     goal = np.array([1.5, 1.0, 1.0])
     np.testing.assert_allclose(planner.stall_side(x_near_left_wall, goal, [pole(1.0)], ["pole"]), [0.0, -1.0])
+
+
+def test_a_certain_stall_is_broken_at_once_not_after_the_slow_down(small_config, vehicle) -> None:
+    """With the pole's centre on the line and a plan along it, the biased guess comes on the first cycles;
+    the stall detector alone (symmetric_offset_m = 0) waits for the vehicle to slow down in front of it."""
+    def first_sideways_s(offset_m: float) -> float:
+        cfg = small_config.replace(deadlock={**small_config.deadlock.model_dump(), "symmetric_offset_m": offset_m})
+        path = _fly(cfg, vehicle, 4.0)
+        return float(np.argmax(np.abs(path[:, 1]) > 0.05) * cfg.dt_s)
+
+    at_once, waited = first_sideways_s(0.02), first_sideways_s(0.0)
+    assert at_once < 0.6
+    assert waited > at_once + 0.5
