@@ -10,6 +10,7 @@ weights:                    # Table III
   swing: 0.001              # w_swing (eq 33); 1.0 is the "minimal swing" baseline of Table IV
   steering: 0.05            # w_steer (eq 31), used only when steering.enabled
   slack: 1.0e4              # Table III (Table 10-1 says 1e5; SEED-NOTES erratum 6)
+  wall_field: 0.0           # ours: field on the side walls (workspace.wall_field_m), e.g. 0.5; 0 = off (thesis)
   navigation_stage: 0.0     # eq 28 as a stage cost too: off in the thesis' NMPC (pre-generated baseline uses it)
 limits:
   tilt_max_deg: 15.0        # |pitch|, |roll| commands (Table II); 20 for the window pass (VI-A)
@@ -23,6 +24,7 @@ workspace:                  # Section IV-B: 6.0 x 3.0 x 2.6 m, origin at the flo
   max_enu_m: [3.0, 1.5, 2.6]
   body_margin: false        # ours: true shrinks the box by each body's radius (quadrotor 0.15 m, payload 0.09 m);
                             # off: in this 3 m wide room it slowed the head-on swap from 4.5 s to 7-9 s
+  wall_field_m: 0.4         # ours: reach of weights.wall_field from the side walls (x, y) [m]
   tracking_margin_m: 0.05   # ours: plans keep 5 cm off the walls, floor and ceiling: the potential field pushes a
                             # plan onto a bound, and riding it left no room for tracking error (crossing
                             # scenario: a workspace breach at the 2.6 m ceiling). Physical violations: without it

@@ -29,6 +29,12 @@ class Weights(StrictModel):
     swing: float = Field(default=0.001, ge=0, description="w_swing, eq 33")
     steering: float = Field(default=0.05, ge=0, description="w_steer, eq 31 (used only if steering on)")
     slack: float = Field(default=1.0e4, gt=0, description="w_slack, linear (exact) penalty on slacks")
+    wall_field: float = Field(
+        default=0.0, ge=0, description="ours: a potential field like eq 29 on the walls: quadrotor and payload "
+        "closer than workspace.wall_field_m to a side wall pay w ((distance - margin) / margin)^2 per stage; it "
+        "keeps room to dodge (a 30-minute soak's contacts all came with the vehicle pinned to a wall or a "
+        "corner by walkers). 0: off (the thesis), the default: in a 3 m wide room it fights a person's field, "
+        "which spans the room (a pre-generated plan round a person slowed from < 4 s to > 5 s at 0.5)")
     navigation_stage: float = Field(
         default=0.0, ge=0, description="eq 28 also as a stage cost (not the thesis' NMPC; 0 = off). The "
         "pre-generated baseline uses it so a long-horizon plan arrives early instead of at t = N dt")
@@ -58,6 +64,9 @@ class Workspace(StrictModel):
         "vehicle file), so bodies, not only centres (eq 38-39), stay inside. Off by default: in the thesis' "
         "3 m wide room, whose width S_e (1.4 m semi-axis) already spans, it slowed the head-on swap from "
         "4.5 s to 7-9 s")
+    wall_field_m: float = Field(
+        default=0.4, gt=0, description="ours: reach of the wall field (weights.wall_field) from the side walls "
+        "(x and y; the floor and ceiling have none: the payload hangs 0.77 m below) [m]")
     tracking_margin_m: float = Field(
         default=0.05, ge=0, description="plans keep the bodies this much further inside: the potential field "
         "pushes a plan onto a wall or the ceiling, and a plan riding a bound leaves no room for the plant's "
@@ -82,6 +91,11 @@ class Obstacles(StrictModel):
         default=True, description="ours: an obstacle whose S_o spans the room's height (nothing passes over or "
         "under it) repels horizontally only (S_e's vertical semi-axis made very long): the vertical part of "
         "eq 29's gradient pushed plans onto the ceiling or the payload onto the floor")
+    planar_collision: bool = Field(
+        default=True, description="ours: such an obstacle's collision set S_o (eq 37, for all three bodies) is "
+        "the vertical cylinder around its ellipsoid (S_o's vertical semi-axis made very long): it contains S_o, "
+        "so it is safer, and its constraint has no vertical gradient; with the ellipsoid, a slackened "
+        "constraint drove the vehicle up to the ceiling or down to the floor, against the workspace bounds")
     reflect_at_walls: bool = Field(
         default=True, description="ours: predict obstacles at constant velocity reflected at the workspace "
         "walls (their footprint stays inside), as people in a room turn back; false: straight on (thesis)")

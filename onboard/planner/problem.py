@@ -12,6 +12,7 @@ residuals plus a linear (exact) slack penalty::
             sqrt(w_swing) [theta_l, phi_l]                       eq 33
             sqrt(w_pf a_j) min(0, d_o(p_b, S_e,j))  b in {quadrotor, payload, cable CPA}, per slot j   eq 29
             sqrt(w_steer) (v_xy / sqrt(|v_xy|^2 + eps^2) - e*)                                          eq 31
+            sqrt(w_wall) min(0, (d_wall(p_b) - m) / m)   b in {quadrotor, payload}, 4 side walls   (ours, 0: off)
             sqrt(w_nav,stage / max(|p_goal - p_start|, d_min)^2) (p_q - p_goal) ]   (0 in the thesis' NMPC)
     r_t = [ sqrt(w_nav / max(|p_goal - p_start|, d_min)^2) (p_q - p_goal)   eq 28 (terminal only)
             swing, potential field and steering residuals as in r_s ]
@@ -40,7 +41,10 @@ or under it, :meth:`PlannerProblem.blocks_height`), S_e's vertical semi-axis is 
 repels horizontally only. Otherwise its gradient also has a vertical part, which drove the vehicle up
 onto the ceiling (quadrotor above the person's centre) or the payload down onto the floor (payload below
 it): a direction that never leads around the obstacle, along which the plan then rode a workspace bound
-and breached it when the swing grew. The collision ellipsoid S_o (eq 37) is unchanged.
+and breached it when the swing grew. Likewise (``obstacles.planar_collision``) such an obstacle's collision
+set S_o (eq 37) becomes the vertical cylinder around the ellipsoid: it contains S_o (safer), and a slackened
+collision constraint then has no vertical gradient either (seen in a 30-minute soak: dodging walkers drove
+the vehicle onto the ceiling and the payload onto the floor, where the workspace rows fought it).
 """
 
 from __future__ import annotations
@@ -85,7 +89,8 @@ class ParamLayout:
     steer_dir = slice(10, 12)
     w_nav_stage = 12
     disturbance = slice(13, 16)   # external force on the quadrotor, ENU [N] (the estimator's; 0: none)
-    obstacles_start = 16
+    w_wall = 16
+    obstacles_start = 17
 
     def __init__(self, slots: int) -> None:
         self.slots = slots
@@ -181,7 +186,19 @@ class PlannerProblem:
         v = x[VEL][0:2]
         v_hat = v / ca.sqrt(ca.sumsqr(v) + self.config.steering.speed_eps_m_s**2)
         return ca.vertcat(ca.sqrt(p[L.w_swing]) * x[SWING], *self._pf_residuals(x, p, pv),
-                          ca.sqrt(p[L.w_steer]) * (v_hat - p[L.steer_dir]))
+                          ca.sqrt(p[L.w_steer]) * (v_hat - p[L.steer_dir]), *self._wall_residuals(x, p, pv))
+
+    def _wall_residuals(self, x: ca.SX, p: ca.SX, pv: ca.SX) -> list[ca.SX]:
+        """sqrt(w_wall) min(0, (d - m) / m) for the quadrotor and the payload against each side wall (ours):
+        0 farther than m from the wall, 1 on it; the floor and the ceiling have no field."""
+        ws = self.config.workspace
+        m = ws.wall_field_m
+        lo, hi = np.array(ws.min_enu_m[:2]), np.array(ws.max_enu_m[:2])
+        out = []
+        for b in self._bodies(x, pv):
+            d = ca.vertcat(b[0:2] - lo, hi - b[0:2])
+            out.append(ca.sqrt(p[self.layout.w_wall]) * ca.fmin(0.0, (d - m) / m))
+        return out
 
     @cached_property
     def stage_residual(self) -> ca.Function:
@@ -323,6 +340,7 @@ class PlannerProblem:
         P[L.nav_scale] = 1.0 / max(float(np.linalg.norm(goal - start)), cfg.nav_min_distance_m) ** 2
         P[L.w_nav], P[L.w_in], P[L.w_pf] = w["navigation"], w["inputs"], w["potential_field"]
         P[L.w_swing], P[L.w_slack], P[L.w_nav_stage] = w["swing"], w["slack"], w["navigation_stage"]
+        P[L.w_wall] = w["wall_field"]
         if disturbance_n is not None:
             d = np.asarray(disturbance_n, float).ravel()
             if d.size != 3 or not np.all(np.isfinite(d)):
@@ -347,8 +365,12 @@ class PlannerProblem:
                 P[o0 + 6:o0 + 9] = ellipsoid_axes_from_cuboid(ob.size_m, oc.cable_buffer_m)[:, None]
                 ax_e = ellipsoid_axes_from_cuboid(ob.size_m, oc.expanded_buffer_m)
                 P[o0 + 9:o0 + 12] = ax_e[:, None]
-                if oc.planar_field and self.blocks_height(ob.center_enu_m[2], ax_o[2]):
-                    P[o0 + 11] = PLANAR_AXIS_M
+                if self.blocks_height(ob.center_enu_m[2], ax_o[2]):
+                    if oc.planar_field:
+                        P[o0 + 11] = PLANAR_AXIS_M
+                    if oc.planar_collision:  # the cylinder around S_o (and the cable's S_o)
+                        P[o0 + 5] = PLANAR_AXIS_M
+                        P[o0 + 8] = PLANAR_AXIS_M
                 P[o0 + 12] = 1.0
                 axes_e.append(ax_e)
             else:

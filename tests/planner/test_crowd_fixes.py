@@ -65,7 +65,35 @@ def test_a_person_blocks_the_rooms_height_and_a_low_bar_does_not(small_config, v
     P = pr.parameters(model.hover_state((0.0, 0.0, 1.0)), (2.0, 0.0, 1.0), (0.0, 0.0, 1.0),
                       [person("p", 1.0, 0.0)]).P
     assert P[pr.layout.slot(0) + 11, 0] == PLANAR_AXIS_M  # S_e's vertical semi-axis
-    assert P[pr.layout.slot(0) + 5, 0] < 2.0  # S_o (the collision constraint) keeps its ellipsoid
+    assert P[pr.layout.slot(0) + 5, 0] == PLANAR_AXIS_M   # S_o: the cylinder around the ellipsoid
+    assert P[pr.layout.slot(0) + 8, 0] == PLANAR_AXIS_M   # the cable's S_o too
+    ellipsoid = PlannerProblem(_with(small_config, "obstacles", planar_collision=False), vehicle)
+    P = ellipsoid.parameters(model.hover_state((0.0, 0.0, 1.0)), (2.0, 0.0, 1.0), (0.0, 0.0, 1.0),
+                             [person("p", 1.0, 0.0)]).P
+    assert P[pr.layout.slot(0) + 5, 0] < 2.0  # planar_collision off: S_o keeps its ellipsoid
+
+
+@pytest.mark.parametrize("planar", [True, False])
+def test_inside_a_persons_collision_set_the_way_out_is_sideways_only_when_planar(small_config, vehicle,
+                                                                               planar: bool) -> None:
+    """Hovering 0.5 m beside a person (inside S_o, which reaches 0.63 m), once high and once low: the
+    ellipsoid's constraint gradient also points up (above the person's centre) or down (below it), so the
+    slackened plan climbs or sinks; the cylinder's only points away, so both plans have the same height
+    profile (only the dodge's own coupling remains)."""
+    cfg = _with(small_config, "obstacles", planar_collision=planar)
+    planner = Planner(cfg, vehicle, progress=False)
+    dz = {}
+    for z in (1.9, 0.9):
+        planner.reset()
+        x = model.hover_state((0.0, 0.0, z))
+        for _ in range(5):
+            plan = planner.solve(x, (0.0, 0.0, z), [person("p", 0.5, 0.0)])
+        assert plan.x_traj[-1, 6] < -0.1  # away from the person in every case
+        dz[z] = plan.x_traj[:, 8] - z
+    if planar:
+        np.testing.assert_allclose(dz[1.9], dz[0.9], atol=1e-3)
+    else:
+        assert np.max(dz[1.9] - dz[0.9]) > 0.05
 
 
 @pytest.mark.parametrize("planar", [True, False])
@@ -111,3 +139,17 @@ def test_a_fresh_plan_follows_from_a_state_where_the_old_planner_failed(small_co
     x0[S("theta_l_dot_rad_s")], x0[S("phi_l_dot_rad_s")] = -0.58, -3.6
     plan = Planner(small_config, vehicle, progress=False).solve(x0, (2.5, 1.0, 1.0))
     assert plan.status in (PlanStatus.ITERATE, PlanStatus.CONVERGED), plan.message
+
+
+def test_the_wall_field_holds_a_plan_off_a_side_wall_only_when_on(small_config, vehicle) -> None:
+    """A goal 0.1 m from the y = +1.5 wall: with the field (reach 0.4 m) the plan stops short of it."""
+    goal = (0.0, 1.4, 1.2)
+    end_y = {}
+    for w in (0.0, 2.0):
+        cfg = small_config.replace(weights={**small_config.weights.model_dump(), "wall_field": w})
+        planner, x = Planner(cfg, vehicle, progress=False), model.hover_state((0.0, 0.6, 1.2))
+        for _ in range(80):
+            x = model.step(x, planner.solve(x, goal).u0.as_array(), cfg.dt_s, "rk2", vehicle)
+        end_y[w] = float(x[7])
+    assert abs(end_y[0.0] - 1.4) < 0.05
+    assert end_y[2.0] < 1.4 - 0.05
