@@ -15,6 +15,8 @@ Example (every key optional)::
     guided_mode: GUIDED                 # or GUIDED_NOGPS
     forward_mocap_hz: 40                # VISION_POSITION_ESTIMATE to the autopilot's EKF (0: off)
     goal_tolerance_m: 0.2               # "reached" (thesis V: distance stays below 0.2 m)
+    actuation_lag_s: 0.0                # known command-to-effect delay: plan from the state predicted this far
+    use_disturbance_estimate: true      # the estimated external force enters the planner's model
     log: runs/onboard.mcap              # the flight log (MCAP)
 """
 
@@ -44,6 +46,13 @@ class OnboardConfig(StrictModel):
     guided_mode: Literal["GUIDED", "GUIDED_NOGPS"] = "GUIDED"
     forward_mocap_hz: float = Field(40.0, ge=0.0, le=100.0)
     goal_tolerance_m: float = Field(0.2, gt=0.0)
+    actuation_lag_s: float = Field(
+        0.0, ge=0.0, le=0.5, description="known delay from sending a setpoint to its effect on the vehicle [s] "
+        "(measure it: `mavp identify`). The planner then plans from the estimate predicted this far ahead with "
+        "the setpoints already sent, and the estimator applies each setpoint this much later; 0: no compensation")
+    use_disturbance_estimate: bool = Field(
+        True, description="hand the estimator's external-force estimate to the planner's model (offset-free "
+        "MPC: no steady offset under wind or an unmodelled payload mass); false: the thesis' model, no force")
     hold_yaw_ned_deg: float | None = Field(None, description="heading to hold; None: the heading at start")
     link_signing_key_hex: str | None = Field(None, description="MAVLink 2 signing key (64 hex chars)")
     log: str | None = "runs/onboard.mcap"

@@ -92,7 +92,10 @@ class Onboard:
             pcfg = pcfg.replace(**config.planner_overrides)
         self.planner_config = pcfg
         self.planner = Planner(pcfg, self.vehicle, progress=progress)
-        self.estimator = VehicleEstimator(load_estimator_config(config.estimator), self.vehicle)
+        est_cfg = load_estimator_config(config.estimator)
+        if config.actuation_lag_s > 0:  # the setpoints act this much later (lag compensation, see cycle())
+            est_cfg = est_cfg.model_copy(update={"command_latency_s": config.actuation_lag_s})
+        self.estimator = VehicleEstimator(est_cfg, self.vehicle)
         self.tracker = PeopleTracker()
         self.fsm = FlightStateMachine(config.failsafe)
         key = bytes.fromhex(config.link_signing_key_hex) if config.link_signing_key_hex else None
@@ -301,10 +304,15 @@ class Onboard:
         cmd = self._take_operator_input()
         tel = self.link.telemetry()
         est: Estimate | None = None
+        est_plan: Estimate | None = None
         with self._lock:
             if now is not None and self.estimator.initialised:
                 # a look-ahead that commits nothing: frames stamped before `now` may still be on their way
                 est = self.estimator.estimate(now)
+                # lag compensation: the setpoint sent now acts at now + lag, on the state the setpoints
+                # already sent lead to by then (they are in the estimator's command record)
+                est_plan = self.estimator.estimate(now + self.cfg.actuation_lag_s) \
+                    if self.cfg.actuation_lag_s > 0 else est
         if self._yaw_ned is None and tel.heartbeat_t_s > -math.inf:
             self._yaw_ned = tel.attitude_ned_rad[2]
         goal_reached = bool(est is not None and self.goal is not None
@@ -343,7 +351,10 @@ class Onboard:
             target = self.goal if decision.setpoint is SetpointSource.PLANNER else self.hold_point
             if target is None:
                 target = est.pos_enu_m
-            plan = self.planner.solve(est.x, target, self._obstacles(now or 0.0))
+            assert est_plan is not None
+            lag = self.cfg.actuation_lag_s
+            force = est_plan.disturbance_n if self.cfg.use_disturbance_estimate else None
+            plan = self.planner.solve(est_plan.x, target, self._obstacles((now or 0.0) + lag), disturbance_n=force)
             extra = sum(x for a, b, x in self.cfg.inject_planner_overrun if a <= (now or 0.0) < b)
             if extra > 0:  # an injected fault: the planner step overruns
                 time.sleep(extra / 1000.0)
@@ -457,7 +468,7 @@ class Onboard:
         }
         if est is not None:
             rec["estimate"] = {"x": est.x, "cov_diag": est.cov_diag, "healthy": est.healthy, "nis": est.nis,
-                               "age_s": est.age_s}
+                               "age_s": est.age_s, "disturbance_n": est.disturbance_n}
         if plan is not None:
             rec["plan"] = {"status": plan.status.name, "iterations": plan.iterations,
                            "solve_ms": plan.solve_time_s * 1e3, "max_slack": plan.max_slack,

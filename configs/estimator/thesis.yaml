@@ -10,4 +10,6 @@ ukf:
   q_config_diag: [0.1, 0.1, 1.0, 0.1, 0.1]    # Q_UKF, q
   q_rate_diag: [10.0, 10.0, 1.0, 0.1, 0.1]    # Q_UKF, q_dot
   r_config_diag: [1.0e-4, 1.0e-4, 1.0e-4, 1.0e-4, 1.0e-4]   # R_UKF
+  disturbance:
+    enabled: false                            # the thesis' model has no external force (w = 0)
 dt_ref_s: 0.05

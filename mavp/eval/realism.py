@@ -8,6 +8,11 @@
   2 % whole-frame dropouts and 5 ms latency, and a light wind: 0.3 m/s mean in a random horizontal direction
   plus 0.2 m/s (std) Ornstein-Uhlenbeck gusts (tau 2 s). Scenario fidelity keys that the preset does not
   set are kept; axes applied after the variant (e.g. a lag sweep) override it.
+
+  The onboard process is told the nominal lag (``onboard.actuation_lag_s`` = 50 ms: a delay an operator
+  measures once, e.g. with ``mavp identify``), never the mass, cable or wind errors: it meets those through
+  its estimator (the external-force states) and feedback alone. A scenario's own ``onboard.actuation_lag_s``
+  wins.
 """
 
 from __future__ import annotations
@@ -55,4 +60,5 @@ def apply_variant(sc: Scenario, variant: str, seed: int) -> Scenario:
     mocap = {**fid.get("mocap", {}), **preset.pop("mocap")}
     data = sc.model_dump(mode="json", exclude_none=True)
     data["fidelity"] = {**fid, **preset, "mocap": mocap}
+    data["onboard"] = {"actuation_lag_s": LAG_S, **data.get("onboard", {})}
     return Scenario.model_validate(data)

@@ -119,6 +119,7 @@ class SimRun:
             "link": f"udpin://127.0.0.1:{self.mavlink_port}", "zenoh_connect": [hub],
             "zenoh_listen": ["tcp/127.0.0.1:0"], "rate_hz": sc.rate_hz, "planner_overrides": planner,
             "failsafe": failsafe, "log": str(self.out / "onboard.mcap"), "lockstep": self.lockstep,
+            **sc.onboard,
         }
         kind = {"static": "static", "random_walk": "person"}
         ground = {

@@ -14,6 +14,7 @@ Example::
       - {name: person1, kind: path, waypoints_m: [[0, 1.4, 0.9], [0, -1.4, 0.9]], speed_m_s: 0.8}
     planner: {horizon: 18}             # onboard.planner.config.PlannerConfig fields to change
     failsafe: {}                       # onboard.safety.fsm.FailsafeConfig fields to change
+    onboard: {actuation_lag_s: 0.05}   # onboard.config.OnboardConfig fields to change (not link/zenoh/log)
     fidelity: {actuation_lag_s: 0.05}  # sim_bridge.fidelity.FidelityConfig (mismatch, mocap noise, ...)
     end: {hold_at_goal_s: 2.0, land: true}
     # optional, for the thesis' studies (mavp/eval):
@@ -42,6 +43,9 @@ from sim_bridge.fidelity import FidelityConfig
 from sim_bridge.world import PERSON_SIZE_M, ObstacleSpec, Workspace
 
 SCENARIO_DIR = CONFIG_DIR / "scenarios"
+# OnboardConfig keys mavp sim writes itself; a scenario's ``onboard:`` may set the others
+ONBOARD_KEYS_SET_BY_SIM = frozenset({"vehicle", "namespace", "link", "zenoh_connect", "zenoh_listen", "rate_hz",
+                                     "planner_overrides", "failsafe", "log", "lockstep"})
 Vec3 = tuple[float, float, float]
 
 
@@ -77,6 +81,7 @@ class Scenario(StrictModel):
     obstacles: tuple[ObstacleSpec, ...] = ()
     planner: dict[str, Any] = Field(default_factory=dict, description="PlannerConfig fields to change")
     failsafe: dict[str, Any] = Field(default_factory=dict, description="FailsafeConfig fields to change")
+    onboard: dict[str, Any] = Field(default_factory=dict, description="OnboardConfig fields to change")
     fidelity: FidelityConfig = Field(default_factory=FidelityConfig)
     end: EndConfig = Field(default_factory=EndConfig)
     rate_hz: float = Field(20.0, gt=0, le=100, description="onboard control rate")
@@ -111,6 +116,13 @@ class Scenario(StrictModel):
             load_planner_config().replace(**self.planner)
         if self.failsafe:
             FailsafeConfig.model_validate(self.failsafe)
+        if self.onboard:
+            from onboard.config import OnboardConfig
+
+            owned = sorted(set(self.onboard) & ONBOARD_KEYS_SET_BY_SIM)
+            if owned:
+                raise ValueError(f"onboard: {owned} are set by mavp sim itself (use planner:/failsafe:/rate_hz)")
+            OnboardConfig.model_validate(self.onboard)
         return self
 
 

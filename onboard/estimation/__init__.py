@@ -6,10 +6,12 @@ never ground truth.
     est = VehicleEstimator(load_estimator_config("default"), vehicle)
     est.record_command(t, u)                  # every command sent
     est.update_mocap(vehicle_pose, payload)   # every mocap frame (MocapPose, MocapPose | None)
-    e = est.estimate(t_now)                   # Estimate: x (16,), named fields, healthy, counters
+    e = est.estimate(t_now)                   # Estimate: x (16,), named fields, healthy, counters,
+                                              # disturbance_n (3,): estimated force on the quadrotor
 """
 
 from onboard.estimation.config import (
+    DisturbanceConfig,
     EstimatorConfig,
     InputModelKfConfig,
     TrackerConfig,
@@ -28,8 +30,8 @@ from onboard.estimation.vehicle import (
 )
 
 __all__ = [
-    "ConfigurationMeasurement", "Estimate", "EstimatorConfig", "EstimatorCounters", "EstimatorInputError",
-    "EstimatorNotReady", "InitialState", "InputModelKfConfig", "PeopleTracker", "TrackEstimate",
+    "ConfigurationMeasurement", "DisturbanceConfig", "Estimate", "EstimatorConfig", "EstimatorCounters",
+    "EstimatorInputError", "EstimatorNotReady", "InitialState", "InputModelKfConfig", "PeopleTracker", "TrackEstimate",
     "TrackerConfig", "TrackerCounters", "UkfConfig", "VehicleEstimator", "configuration_from_mocap",
     "load_estimator_config",
 ]

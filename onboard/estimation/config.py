@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, NonNegativeFloat, PositiveFloat
 
 from mavp.schema import CONFIG_DIR, StrictModel, load_yaml
 
@@ -24,6 +24,8 @@ ESTIMATOR_DIR = CONFIG_DIR / "estimator"
 F2 = tuple[float, float]
 F4 = tuple[float, float, float, float]
 F5 = tuple[float, float, float, float, float]
+NonNeg3 = tuple[NonNegativeFloat, NonNegativeFloat, NonNegativeFloat]
+Pos3 = tuple[PositiveFloat, PositiveFloat, PositiveFloat]
 
 
 class InputModelKfConfig(StrictModel):
@@ -37,8 +39,22 @@ class InputModelKfConfig(StrictModel):
         default=(0.2, 0.2, 0.2, 0.2, 0.2, 0.2), description="initial variance of x_c")
 
 
+class DisturbanceConfig(StrictModel):
+    """Offset-free estimation: an external force on the quadrotor f_q = [fx, fy, fz] (ENU, N) appended to
+    the UKF state as a random walk and fed into the model as w = [f_q, 0, 0, 0] (wind, rotor wash, a
+    mis-trimmed thrust). Off, the model's force is zero and a persistent force biases the velocity."""
+
+    enabled: bool = Field(default=False, description="append f_q (3) to the UKF state (off in the thesis)")
+    q_force_diag: NonNeg3 = Field(default=(1.0e-5, 1.0e-5, 1.0e-5),
+                                  description="random-walk variance of [fx, fy, fz] per dt_ref, N^2")
+    p0_force_diag: Pos3 = Field(default=(4.0e-4, 4.0e-4, 4.0e-4),
+                                description="initial (and re-initialisation) variance of f_q, N^2; mean 0")
+    max_abs_n: PositiveFloat = Field(default=1.0, description="the estimate is clipped to +-this per axis, N")
+
+
 class UkfConfig(StrictModel):
-    """Unscented KF on the mechanical state x_q = [q, q_dot] (report eq 11-2, Table 11-2 "Unscented")."""
+    """Unscented KF on the mechanical state x_q = [q, q_dot] (report eq 11-2, Table 11-2 "Unscented"),
+    plus the external force on the quadrotor when ``disturbance.enabled``."""
 
     q_config_diag: F5 = Field(default=(0.1, 0.1, 1.0, 0.1, 0.1),
                               description="process variance of q = [x, y, z, theta_l, phi_l] per dt_ref")
@@ -56,6 +72,7 @@ class UkfConfig(StrictModel):
     alpha: float = Field(default=0.1, gt=0, le=1, description="Merwe sigma-point spread")
     beta: float = Field(default=2.0, ge=0, description="Merwe prior-knowledge weight (2: Gaussian)")
     kappa: float = Field(default=0.0, description="Merwe secondary scaling (0 or 3 - n)")
+    disturbance: DisturbanceConfig = DisturbanceConfig()
 
 
 class EstimatorConfig(StrictModel):

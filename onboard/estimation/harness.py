@@ -15,13 +15,15 @@ is ambiguous; both readings are offered and named):
 
 Within a step the truth integrates RK4 in ``substep_s`` pieces with the command held, optionally
 applying each command ``latency_s`` after it was sent; the noise is added once per ``dt_s`` step.
+``disturbance_n`` (6, the model's w: force on the quadrotor, on the payload, ENU [N]) is a constant
+external force on the truth, e.g. a steady wind the estimator's model does not know.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -59,7 +61,7 @@ class Flight:
 def simulate(vehicle: VehicleParams, x0: np.ndarray, duration_s: float, dt_s: float,
              command: Callable[[float], np.ndarray], rng: np.random.Generator,
              noise: NoiseModel = "all", sigma: float = 0.01, latency_s: float = 0.0,
-             substep_s: float = 0.01) -> Flight:
+             substep_s: float = 0.01, disturbance_n: Sequence[float] | np.ndarray | None = None) -> Flight:
     """Truth trajectory of the one model with process noise (see the module docstring)."""
     n = round(duration_s / dt_s) + 1
     ts = np.arange(n) * dt_s
@@ -67,6 +69,7 @@ def simulate(vehicle: VehicleParams, x0: np.ndarray, duration_s: float, dt_s: fl
     x = np.asarray(x0, float).copy()
     u_prev = np.zeros(NU)
     p = vehicle.to_vector()
+    w = None if disturbance_n is None else np.asarray(disturbance_n, float)
     for k in range(n):
         xs[k], us[k] = x, command(float(ts[k]))
         if k == n - 1:
@@ -77,7 +80,7 @@ def simulate(vehicle: VehicleParams, x0: np.ndarray, duration_s: float, dt_s: fl
             u = u_prev if b <= latency_s else us[k]
             m = max(1, math.ceil((b - a) / substep_s - 1e-9))
             for _ in range(m):
-                x = model.step(x, u, (b - a) / m, "rk4", p)
+                x = model.step(x, u, (b - a) / m, "rk4", p, disturbance=w)
         u_prev = us[k]
         if noise == "all":
             x = x + rng.normal(0.0, sigma, NX)

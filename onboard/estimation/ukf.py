@@ -1,7 +1,11 @@
 """The unscented KF on the mechanical state (report Section 11-1-2, eq 11-2; article IV-D).
 
 State s = [q, q_dot] (10), or [x_z, q, q_dot] (12) when ``vertical_channel == "ukf"``: the climb
-states then join the UKF because their only measurement is the vertical motion of q itself.
+states then join the UKF because their only measurement is the vertical motion of q itself. With
+``ukf.disturbance.enabled`` the external force on the quadrotor f_q = [fx, fy, fz] (ENU, N) is appended
+at the end (13 or 15 states): a random walk (f_q' = noise), fed into the model as w = [f_q, 0, 0, 0], so
+a persistent force (wind, a mis-trimmed thrust) is estimated instead of biasing q_dot (offset-free
+estimation). Its mean is clipped to +-``max_abs_n`` per axis after every update.
 
 Process model: one explicit RK4 step of the one model's full derivative ``f`` (built by
 :func:`onboard.model.integrators.step_function`) over dt, with the LKF's attitude states (and, in
@@ -32,23 +36,30 @@ from onboard.model.integrators import step_function
 from onboard.model.layout import NU, NW, XQ
 from onboard.model.params import N_PARAMS
 
+N_FORCE = 3  # f_q = [fx, fy, fz], ENU [N]
 
-@lru_cache(maxsize=4)
-def process_function(vertical_in_ukf: bool, n_points: int) -> ca.Function:
+
+@lru_cache(maxsize=8)
+def process_function(vertical_in_ukf: bool, n_points: int, with_force: bool = False) -> ca.Function:
     """CasADi ``fx(S, xa, u, p, dt) -> S_next`` for ``n_points`` sigma points (columns of S).
 
     ``xa`` (6) is the input-model state x_c from the LKF; in "ukf" mode its climb part is replaced by
-    each sigma point's own x_z.
+    each sigma point's own x_z. With ``with_force`` the last 3 states of s are the external force on the
+    quadrotor, held over the step (random walk) and applied as w = [f_q, 0, 0, 0].
     """
-    ns = 12 if vertical_in_ukf else 10
+    nb = 12 if vertical_in_ukf else 10
+    ns = nb + (N_FORCE if with_force else 0)
     s, xa = ca.SX.sym("s", ns), ca.SX.sym("xa", 6)
     u, p, dt = ca.SX.sym("u", NU), ca.SX.sym("p", N_PARAMS), ca.SX.sym("dt")
     xc = ca.vertcat(xa[0:4], s[0:2]) if vertical_in_ukf else xa
-    xq = s[2:12] if vertical_in_ukf else s
-    x_next = step_function("rk4")(ca.vertcat(xc, xq), u, p, ca.DM.zeros(NW), dt)
-    s_next = ca.vertcat(x_next[4:6], x_next[XQ.start:XQ.stop]) if vertical_in_ukf \
-        else x_next[XQ.start:XQ.stop]
-    one = ca.Function("mavp_ukf_fx", [s, xa, u, p, dt], [s_next])
+    xq = s[nb - 10:nb]
+    w = ca.vertcat(s[nb:ns], ca.DM.zeros(NW - N_FORCE)) if with_force else ca.DM.zeros(NW)
+    x_next = step_function("rk4")(ca.vertcat(xc, xq), u, p, w, dt)
+    parts = [x_next[4:6]] if vertical_in_ukf else []
+    parts.append(x_next[XQ.start:XQ.stop])
+    if with_force:
+        parts.append(s[nb:ns])
+    one = ca.Function("mavp_ukf_fx", [s, xa, u, p, dt], [ca.vertcat(*parts)])
     return one if n_points == 1 else one.map(n_points, "serial")
 
 
@@ -88,14 +99,19 @@ class MechanicalUKF:
 
     def __init__(self, config: EstimatorConfig, p: np.ndarray) -> None:
         self.vertical_in_ukf = config.vertical_channel == "ukf"
-        n = 12 if self.vertical_in_ukf else 10
+        dist = config.ukf.disturbance
+        self.with_force = dist.enabled
+        n_mech = 12 if self.vertical_in_ukf else 10
+        n = n_mech + (N_FORCE if self.with_force else 0)
         self.n = n
         self.off = 2 if self.vertical_in_ukf else 0  # index of q in s
+        self.iforce = np.arange(n_mech, n)            # f_q (empty when disabled)
+        self.max_abs_force = dist.max_abs_n
         self.p = np.asarray(p, float)
         points = MerweScaledSigmaPoints(n, alpha=config.ukf.alpha, beta=config.ukf.beta,
                                         kappa=config.ukf.kappa, sqrt_method=robust_sqrt)
-        self._fmap = process_function(self.vertical_in_ukf, 2 * n + 1)
-        self._f1 = process_function(self.vertical_in_ukf, 1)
+        self._fmap = process_function(self.vertical_in_ukf, 2 * n + 1, self.with_force)
+        self._f1 = process_function(self.vertical_in_ukf, 1, self.with_force)
         self.ukf = VectorisedUKF(dim_x=n, dim_z=5, dt=config.dt_ref_s, hx=self._h_q,
                                  fx_batch=self._fx_batch, points=points)
         q = list(config.ukf.q_config_diag) + list(config.ukf.q_rate_diag)
@@ -103,6 +119,9 @@ class MechanicalUKF:
         if self.vertical_in_ukf:
             q = list(config.lkf.q_climb_diag) + q
             p0 = list(config.lkf.p0_diag[4:6]) + p0
+        if self.with_force:
+            q += list(dist.q_force_diag)
+            p0 += list(dist.p0_force_diag)
         self.Q_ref = np.diag(np.asarray(q, float))
         self.P0 = np.diag(np.asarray(p0, float))
         self.R_q = np.diag(np.asarray(config.ukf.r_config_diag, float))
@@ -125,6 +144,21 @@ class MechanicalUKF:
         self.ukf.P = (self.P0 if P is None else np.asarray(P, float)).copy()
         # filterpy's update uses the sigma points drawn at the last predict; draw them for this prior
         self.ukf.sigmas_f = self.ukf.points_fn.sigma_points(self.ukf.x, self.ukf.P)
+
+    @property
+    def force(self) -> np.ndarray:
+        """The external-force estimate f_q (3,), ENU [N]; zeros when the state does not carry it."""
+        return self.ukf.x[self.iforce].copy() if self.with_force else np.zeros(N_FORCE)
+
+    @property
+    def force_var(self) -> np.ndarray:
+        """Its variances (3,), N^2; zeros when not carried (the model then assumes f_q = 0 exactly)."""
+        return np.diag(self.ukf.P)[self.iforce].copy() if self.with_force else np.zeros(N_FORCE)
+
+    def _clip_force(self) -> None:
+        if self.with_force:
+            f = self.ukf.x[self.iforce]
+            self.ukf.x[self.iforce] = np.clip(f, -self.max_abs_force, self.max_abs_force)
 
     @property
     def finite(self) -> bool:
@@ -151,6 +185,7 @@ class MechanicalUKF:
         else:
             self.ukf.update(np.asarray(z, float), R=self.R_q if R is None else R)
         self.ukf.P = 0.5 * (self.ukf.P + self.ukf.P.T)  # keep P symmetric against round-off
+        self._clip_force()  # a diverging filter must not report (nor fly on) a huge force
 
     def propagate_mean(self, s: np.ndarray, dt: float, xa: np.ndarray, u: np.ndarray) -> np.ndarray:
         return np.asarray(self._f1(s, xa, u, self.p, dt), float).ravel()

@@ -16,6 +16,10 @@ Per mocap frame (stamp t_k from the mocap clock, so dt is variable):
    its NIS (chi-square, ``gate_probability``) and update. A frame the UKF gates out counts in
    ``rejected_outliers``; after ``max_consecutive_rejections`` such frames in a row the estimator
    re-initialises from the measurement (``reinitialisations``), as a real jump would otherwise lock it out.
+
+With ``ukf.disturbance.enabled`` the UKF also estimates the external force on the quadrotor (a random
+walk, :mod:`onboard.estimation.ukf`); it is reported as ``Estimate.disturbance_n`` and restarts at zero on
+a re-initialisation. ``Estimate.x`` keeps the model's 16-state layout either way.
 """
 
 from __future__ import annotations
@@ -63,7 +67,9 @@ class EstimatorCounters:
 @dataclass(frozen=True, slots=True)
 class Estimate:
     """The state estimate at ``t_s`` (mocap clock). ``x`` is the model's state vector (layout.STATE_NAMES);
-    ``cov_diag`` its variances. ``age_s`` is the time since the last accepted mocap frame."""
+    ``cov_diag`` its variances. ``age_s`` is the time since the last accepted mocap frame.
+    ``disturbance_n`` is the estimated external force on the quadrotor, ENU [N] (the model's w[0:3]), and
+    ``disturbance_cov_diag`` its variances [N^2]; both zeros when ``ukf.disturbance`` is disabled."""
 
     t_s: float
     x: np.ndarray
@@ -79,6 +85,8 @@ class Estimate:
     nis: float
     nis_attitude: float
     counters: EstimatorCounters = field(default_factory=EstimatorCounters)
+    disturbance_n: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    disturbance_cov_diag: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 @dataclass(frozen=True, slots=True)
@@ -196,7 +204,8 @@ class VehicleEstimator:
         s, sv = self.ukf.ukf.x, np.diag(self.ukf.ukf.P)
         if self.ukf.vertical_in_ukf:
             x[X_CLIMB], var[X_CLIMB] = s[0:2], sv[0:2]
-        x[XQ], var[XQ] = s[self.ukf.off:], sv[self.ukf.off:]
+        mech = slice(self.ukf.off, self.ukf.off + 10)  # q, q_dot; f_q (if carried) follows
+        x[XQ], var[XQ] = s[mech], sv[mech]
         return x, var
 
     def _make_estimate(self, t: float) -> Estimate:
@@ -209,7 +218,8 @@ class VehicleEstimator:
         return Estimate(t_s=t, x=x, cov_diag=var, pos_enu_m=x[POS].copy(), vel_enu_m_s=x[VEL].copy(),
                         swing_rad=x[SWING].copy(), swing_rate_rad_s=x[SWING_RATE].copy(),
                         pitch_rad=float(pitch), roll_rad=float(roll), healthy=healthy, age_s=float(age),
-                        nis=self.nis, nis_attitude=self.nis_attitude, counters=self.counters)
+                        nis=self.nis, nis_attitude=self.nis_attitude, counters=self.counters,
+                        disturbance_n=self.ukf.force, disturbance_cov_diag=self.ukf.force_var)
 
     def _initialise(self, meas: ConfigurationMeasurement) -> bool:
         q = meas.q
@@ -217,7 +227,7 @@ class VehicleEstimator:
             x0 = np.asarray(self._initial.x, float).ravel()
             self.lkf.reset(x0[XC])
             s0 = np.concatenate([x0[X_CLIMB], x0[XQ]]) if self.ukf.vertical_in_ukf else x0[XQ]
-            self.ukf.reset(s0)
+            self.ukf.reset(np.concatenate([s0, np.zeros(self.ukf.iforce.size)]))  # f_q starts at zero
             self._t = meas.stamp_s
             return self._correct(meas)
         if q is None:
@@ -231,10 +241,13 @@ class VehicleEstimator:
         if q is None:
             raise EstimatorNotReady("re-initialisation needs a frame that shows the payload")
         n_extra = self.ukf.off
-        s0 = np.concatenate([np.zeros(n_extra), q, np.zeros(5)])
+        # f_q (if carried) restarts at zero with its P0: a re-initialisation follows a divergence or a
+        # jump, and a wrong force estimate may have been its cause
+        s0 = np.concatenate([np.zeros(n_extra), q, np.zeros(5), np.zeros(self.ukf.iforce.size)])
         P0 = self.ukf.P0.copy()
         P0[n_extra:n_extra + 5, n_extra:n_extra + 5] = self.ukf.R_q
-        P0[n_extra + 5:, n_extra + 5:] = np.eye(5) * self.config.init_rate_var
+        rates = slice(n_extra + 5, n_extra + 10)
+        P0[rates, rates] = np.eye(5) * self.config.init_rate_var
         self.ukf.reset(s0, P0)
         self.lkf.reset(np.zeros(6))
         self._consecutive_rejections = 0

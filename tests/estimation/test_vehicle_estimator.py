@@ -26,6 +26,11 @@ from ._flights import fly
 DEFAULT = load_estimator_config("default")
 
 
+def _with_disturbance(cfg: EstimatorConfig, **update) -> EstimatorConfig:
+    d = cfg.ukf.disturbance.model_copy(update=update)
+    return cfg.model_copy(update={"ukf": cfg.ukf.model_copy(update={"disturbance": d})})
+
+
 def test_on_a_noiseless_flight_the_estimate_converges_to_the_truth_from_a_random_start() -> None:
     run = fly(DEFAULT, noise="none", pos_std_m=1e-6, att_std_rad=1e-6, duration_s=6.0)
     err = run.x - run.flight.x
@@ -153,9 +158,11 @@ def test_only_mocap_poses_and_commands_enter_the_estimator() -> None:
 
 def test_the_climb_states_in_the_ukf_beat_the_prediction_only_vertical_channel() -> None:
     from onboard.estimation.harness import nrmse_fit
+    # without the force state: f_z in the UKF is itself a measured vertical correction, with which the
+    # prediction-only channel catches up (~79 % both, seed 7), so it would hide what this test is about
     fits = {}
     for mode in ("ukf", "predict"):
-        cfg = DEFAULT.model_copy(update={"vertical_channel": mode})
+        cfg = _with_disturbance(DEFAULT, enabled=False).model_copy(update={"vertical_channel": mode})
         run = fly(cfg, seed=7, duration_s=10.0)
         m = run.flight.t_s >= 1.0
         fits[mode] = nrmse_fit(run.flight.x[m, VEL.start + 2], run.x[m, VEL.start + 2])

@@ -87,3 +87,23 @@ def test_initial_swing_is_below_the_limit_and_seeded() -> None:
     arr = np.array(swings)
     assert np.all(np.abs(arr) < np.radians(10.0))
     assert np.abs(arr).max() > np.radians(7.0)   # the draws use the range, not a sliver of it
+
+
+def test_the_mismatch_variant_tells_the_onboard_the_nominal_lag_only() -> None:
+    camp, path = load_campaign("robustness")
+    runs = expand(camp, path)
+    mm = next(r for r in runs if r.case == "dt_s=0.05,lag_s=0.15" and r.variant == "mismatch")
+    nom = next(r for r in runs if r.case == "dt_s=0.05,lag_s=0.15" and r.variant == "nominal")
+    assert mm.scenario.onboard == {"actuation_lag_s": 0.05}   # the preset's 50 ms, not the swept 0.15 s
+    assert nom.scenario.onboard == {}                          # the thesis' study: lag unknown to the planner
+
+
+def test_a_scenario_may_not_set_the_onboard_keys_mavp_sim_owns() -> None:
+    from mavp.sim.scenario import Scenario
+
+    base = load_scenario("simple_task").model_dump(mode="json", exclude_none=True)
+    with pytest.raises(ValueError, match="set by mavp sim"):
+        Scenario.model_validate({**base, "onboard": {"link": "udpin://127.0.0.1:1"}})
+    with pytest.raises(ValueError, match="actuation_lag"):
+        Scenario.model_validate({**base, "onboard": {"actuation_lagg_s": 0.05}})
+    assert Scenario.model_validate({**base, "onboard": {"actuation_lag_s": 0.05}}).onboard["actuation_lag_s"] == 0.05
