@@ -12,5 +12,9 @@ estimator: default
 guided_mode: GUIDED_NOGPS                # or GUIDED (needs the EKF origin set, docs/deploy.md)
 forward_mocap_hz: 40                     # VISION_POSITION_ESTIMATE to the EKF (VISO_TYPE 1)
 goal_tolerance_m: 0.2
+actuation_lag_s: 0.0                     # measure it (setpoint sent -> attitude moves, from a flight log of
+                                         # `mavp excite`) and set it: the planner then plans from the state
+                                         # predicted over it; 0: no compensation
+use_disturbance_estimate: true           # wind / a wrong payload mass estimated and planned against
 link_signing_key_hex: <64-hex-digit-key> # deploy/mavlink-signing-key.sh; the same key as the autopilot's
 log: /var/log/mavp/onboard.mcap
