@@ -73,6 +73,11 @@ class FidelityConfig(StrictModel):
     wind_gust_std_m_s: float = Field(default=0.0, ge=0,
                                      description="stationary std of the gust, per ENU axis [m/s]")
     wind_gust_tau_s: float = Field(default=2.0, gt=0, description="gust correlation time [s]")
+    climb_loop_rejection_tau_s: float | None = Field(
+        default=0.5, gt=0, description="the autopilot's climb-rate loop (ArduCopter's vertical velocity PID) "
+        "cancels the vertical external force on the system (a vertical gust, the rotor wash) with this time "
+        "constant [s], as its integrator does; None: no rejection (the identified climb model alone, in which "
+        "a steady vertical force f makes the vehicle drift at f / k_Dq on top of the commanded climb rate)")
     rotor_wash_force_n: float = Field(default=0.0, ge=0,
                                       description="downward force of the rotor wash on the payload [N]")
     slack_cable: bool = Field(default=False,

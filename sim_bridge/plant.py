@@ -37,6 +37,11 @@ Physics (all effects off by default, see :class:`~sim_bridge.fidelity.FidelityCo
   the swing, relative to the quadrotor; its absolute still-air drag is lumped into k_Dq. So the payload
   term is an increment, and the system drifts slightly faster than the wind, by k_Dl |v_w|^2 / k_Dq:
   0.6 % at 1 m/s for the Bebop 2.)
+* **Climb loop** (``climb_loop_rejection_tau_s``, 0.5 s): ArduCopter's climb-rate command is the setpoint
+  of a vertical-velocity PID, which rejects vertical disturbances; the identified climb model (eq 7-4) has
+  no such feedback (a steady vertical force f makes it drift at f / k_Dq whatever is commanded). While
+  airborne with the motors on, the sum of the vertical external forces on both bodies, low-passed with this
+  time constant, is cancelled on the quadrotor (the integrator's action). None: off.
 * **Rotor wash**: a constant downward force ``rotor_wash_force_n`` on the payload while the motors run.
 * **Slack cable** (``slack_cable``): the payload is a free point mass m_l attached to the quadrotor
   (point mass m_q) by a spring-damper that only pulls: with r = p_l - p_q, d = |r|, n = r/d,
@@ -174,6 +179,7 @@ class Plant:
         self._gust = (self._rng.normal(0.0, f.wind_gust_std_m_s, 3) if f.wind_gust_std_m_s > 0
                       else np.zeros(3))
         self.wind_enu_m_s = f.wind_mean + self._gust
+        self._fz_rejected = 0.0  # vertical force the climb loop cancels (fidelity.climb_loop_rejection_tau_s)
         self.last_disturbance_n = np.zeros(NW)
         self._kc = np.array([f.cable_stiffness_n_m, f.cable_damping_n_s_m])
         self._slack = f.slack_cable
@@ -325,8 +331,15 @@ class Plant:
         n = max(1, math.ceil(span / self._max_substep() - 1e-9))
         h = span / n
         step_rk4 = slack_functions()["step"] if self._slack else step_function("rk4")
+        tau = self.fidelity.climb_loop_rejection_tau_s
         for _ in range(n):
             w = self._disturbance(h) + w_extra
+            if tau is not None and self.motors_on and not self.on_ground:
+                a = math.exp(-h / tau)  # the climb loop's integrator, first order, exact for held w
+                self._fz_rejected = a * self._fz_rejected + (1.0 - a) * float(w[2] + w[5])
+                w[2] -= self._fz_rejected
+            else:
+                self._fz_rejected = 0.0
             uu = u
             if not self.motors_on:
                 uu = np.zeros(NU)

@@ -156,13 +156,34 @@ def test_no_wind_means_no_disturbance_and_gusts_are_seeded_with_the_configured_s
 
 def test_rotor_wash_pushes_the_payload_down_and_the_system_sinks_by_force_over_mass():
     f = 0.05
-    plant = Plant(V, FidelityConfig(rotor_wash_force_n=f, drag_scale=0.0), x0=model.hover_state((0, 0, 1.5)))
+    plant = Plant(V, FidelityConfig(rotor_wash_force_n=f, drag_scale=0.0, climb_loop_rejection_tau_s=None),
+                  x0=model.hover_state((0, 0, 1.5)))
     plant.step(np.zeros(3), 0.2)
     assert plant.last_disturbance_n[5] == pytest.approx(-f)
     assert plant.vel_enu_m_s[2] == pytest.approx(-f / V.mass_total_kg * 0.2, rel=1e-3)
     plant.motors_on = False
     plant.step(np.zeros(3), 0.01)
     assert plant.last_disturbance_n[5] == 0.0
+
+
+@pytest.mark.parametrize("tau", [0.5, None])
+def test_the_autopilots_climb_loop_rejects_a_steady_updraft_that_the_climb_model_alone_integrates(tau):
+    """0.5 m/s of updraft (0.14 N up) and the rotor wash (0.05 N down) with a zero climb command: without the
+    loop the identified climb model drifts at the net force over the drag, f / k_Dq (0.32 m/s), for as long as
+    the force lasts; with it the net force is cancelled within a few tau (the velocity gained meanwhile, about
+    f tau / m, is the planner's to take out with a climb command)."""
+    fid = FidelityConfig(wind_mean_enu_m_s=(0.0, 0.0, 0.5), rotor_wash_force_n=0.05, climb_loop_rejection_tau_s=tau)
+    plant = Plant(V, fid, x0=model.hover_state((0, 0, 1.5)))
+    vz = {}
+    for k in range(1, 201):
+        plant.step(np.zeros(3), 0.05)
+        vz[k] = plant.vel_enu_m_s[2]
+    f = V.drag_quad_n_s_m * 0.5 - 0.05
+    if tau is None:
+        assert vz[200] == pytest.approx(f / V.drag_quad_n_s_m, rel=0.05)
+    else:
+        assert abs(vz[200] - vz[100]) < 0.01
+        assert abs(vz[200]) < 1.2 * f * tau / V.mass_total_kg
 
 
 def test_with_motors_off_an_airborne_vehicle_falls_freely_and_then_rests_on_the_floor():
