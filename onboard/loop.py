@@ -56,26 +56,46 @@ def _v3(a: Any) -> tuple[float, float, float]:
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
+class Window:
+    """The last ``size`` samples in a preallocated array: the statistics of a long flight in fixed memory
+    (a deque of floats grew the process by ~3.5 MB over a 30-minute soak)."""
+
+    def __init__(self, size: int = 100_000) -> None:
+        self._a = np.full(size, np.nan)
+        self._n = 0
+
+    def append(self, v: float) -> None:
+        self._a[self._n % self._a.size] = v
+        self._n += 1
+
+    def __len__(self) -> int:
+        return min(self._n, self._a.size)
+
+    def values(self) -> np.ndarray:
+        return self._a[:len(self)]
+
+
 @dataclass
 class LoopStats:
     cycles: int = 0
     deadline_misses: int = 0
-    loop_ms: deque[float] = field(default_factory=lambda: deque(maxlen=100000))
-    solve_ms: deque[float] = field(default_factory=lambda: deque(maxlen=100000))
-    latency_ms: deque[float] = field(default_factory=lambda: deque(maxlen=100000))
+    loop_ms: Window = field(default_factory=Window)
+    solve_ms: Window = field(default_factory=Window)
+    latency_ms: Window = field(default_factory=Window)
     planner_failures: int = 0
     setpoints_sent: int = 0
 
     def summary(self) -> dict[str, Any]:
-        def pct(d: deque[float], q: float) -> float | None:
-            return float(np.percentile(np.asarray(d), q)) if d else None
+        def pct(d: Window, q: float) -> float | None:
+            return float(np.percentile(d.values(), q)) if len(d) else None
+
+        def top(d: Window) -> float | None:
+            return float(np.max(d.values())) if len(d) else None
 
         return {
             "cycles": self.cycles, "deadline_misses": self.deadline_misses, "setpoints_sent": self.setpoints_sent,
-            "loop_ms": {"median": pct(self.loop_ms, 50), "p99": pct(self.loop_ms, 99),
-                        "max": max(self.loop_ms) if self.loop_ms else None},
-            "solve_ms": {"median": pct(self.solve_ms, 50), "p99": pct(self.solve_ms, 99),
-                         "max": max(self.solve_ms) if self.solve_ms else None},
+            "loop_ms": {"median": pct(self.loop_ms, 50), "p99": pct(self.loop_ms, 99), "max": top(self.loop_ms)},
+            "solve_ms": {"median": pct(self.solve_ms, 50), "p99": pct(self.solve_ms, 99), "max": top(self.solve_ms)},
             "latency_ms": {"median": pct(self.latency_ms, 50), "p99": pct(self.latency_ms, 99)},
             "planner_failures": self.planner_failures,
         }
@@ -111,7 +131,7 @@ class Onboard:
         self.goal_id = -1
         self.hold_point: np.ndarray | None = None
         self.last_plan: PlanResult | None = None
-        self.events: list[tuple[float, str]] = []
+        self.events: deque[tuple[float, str]] = deque(maxlen=1000)  # the log keeps them all
         self._pending: dict[int, dict[str, wire.MocapPose]] = {}
         self._lock = threading.RLock()          # estimator, tracker, pending frames: mocap thread vs loop
         self._frame_event = threading.Event()   # set when a new vehicle frame reached the estimator
