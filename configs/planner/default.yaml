@@ -58,9 +58,14 @@ solver:
   qp_backend: hpipm         # HPIPM called directly (onboard/planner/hpipm.py); "casadi": casadi's conic interface
   qp_mode: balance          # HPIPM mode: ~10 IPM iterations, at most ~18 on 27 hard 8-person QPs (speed: 12, up to 61)
   qp_retry_mode: robust     # a failed QP is retried once in this mode before the solve counts as failed
+  step_fractions: [0.5, 0.25] # ours: a full RTI step worse than the shifted previous plan is shortened (merit:
+                            # the objective, slack priced in); []: plain RTI (slalom: period-2 oscillation)
   relax_state_bounds: true  # ours: then once more without the state bounds (always feasible: all else is soft);
                             # a 50 deg swing at 4 rad/s cannot be stopped before 60 deg -> 'planner failed 5x'
   qp_mu0: 1.0e3             # initial barrier: fewest iterations of 1e1..1e5 on the same 27 QPs (direct backend)
+  qp_refinement_steps: 0    # HPIPM corrector refinement steps in qp_mode (null: the mode's, balance 2): ~7 % per QP
+  qp_row_screen: 1.0        # rows this far from their bound at every stage leave the QP, the step is checked
+                            # against them (re-solved with any it breaks: exact); null: all rows
   qp_tolerance: 1.0e-6
   qp_max_iterations: 50
   qp_inf: 1.0e4             # moderate "infinite" bound (HPIPM stalls on 1e9-sized ones)

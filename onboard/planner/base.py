@@ -34,8 +34,9 @@ class Iterate:
 
 def _shift(a: np.ndarray, axis: int) -> np.ndarray:
     """Drop the first entry along ``axis`` and repeat the last one."""
-    last = np.take(a, [-1], axis=axis)
-    return np.concatenate([np.take(a, np.arange(1, a.shape[axis]), axis=axis), last], axis=axis)
+    rest, last = [slice(None)] * a.ndim, [slice(None)] * a.ndim
+    rest[axis], last[axis] = slice(1, None), slice(-1, None)
+    return np.concatenate([a[tuple(rest)], a[tuple(last)]], axis=axis)
 
 
 @dataclass(frozen=True)

@@ -101,7 +101,9 @@ class NumpyCall:
 
     ``f(*args)`` with numpy arguments converts each output from a DM (~0.1 ms per 10k entries here, more than
     the compiled function itself); this keeps one column-major buffer per input and output, fills the inputs,
-    evaluates in place and returns the outputs as numpy arrays (copies, shaped as casadi's)."""
+    evaluates in place and returns the outputs as numpy arrays (copies, shaped as casadi's). :meth:`raw` returns
+    the flat output buffers themselves (no copy; overwritten by the next call), for callers that read them
+    at once or hand their fixed addresses to C."""
 
     def __init__(self, f: ca.Function) -> None:
         self.f = f
@@ -111,6 +113,9 @@ class NumpyCall:
             if not f.sparsity_in(i).is_dense():
                 raise ValueError(f"{f.name()}: input {f.name_in(i)} is sparse; NumpyCall needs dense inputs")
             self._buf.set_arg(i, memoryview(self._in[i].data))
+        # per input: its buffer seen as (cols, rows), the transpose of the column-major matrix
+        self._in_views = [b.reshape(f.size2_in(i), f.size1_in(i)) for i, b in enumerate(self._in)]
+        self._in_shapes = [(f.size1_in(i), f.size2_in(i)) for i in range(f.n_in())]
         self._out, self._shape, self._scatter = [], [], []
         for i in range(f.n_out()):
             sp = f.sparsity_out(i)
@@ -119,12 +124,15 @@ class NumpyCall:
             self._scatter.append(None if sp.is_dense() else (np.array(sp.row()), np.array(sp.get_col())))
             self._buf.set_res(i, memoryview(self._out[i].data))
 
-    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
-        for buf, a, i in zip(self._in, args, range(len(self._in)), strict=True):
-            a = np.asarray(a, float)
-            rows, cols = self.f.size1_in(i), self.f.size2_in(i)
-            buf.reshape(cols, rows)[:] = a.reshape(rows, cols).T
+    def raw(self, *args: np.ndarray) -> list[np.ndarray]:
+        """Evaluate; the outputs' own flat buffers (nonzeros, column-major), overwritten by the next call."""
+        for view, a, (rows, cols) in zip(self._in_views, args, self._in_shapes, strict=True):
+            view[:] = np.asarray(a, float).reshape(rows, cols).T
         self._eval()
+        return self._out
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        self.raw(*args)
         res = []
         for out, (r, c), sc in zip(self._out, self._shape, self._scatter, strict=True):
             if sc is None:

@@ -152,11 +152,24 @@ class Solver(StrictModel):
     qp_mode: Literal["speed_abs", "speed", "balance", "robust"] = "balance"
     qp_retry_mode: Literal["speed_abs", "speed", "balance", "robust", "none"] = Field(
         default="robust", description="HPIPM mode of a second attempt when the first QP fails")
+    step_fractions: tuple[float, ...] = Field(
+        default=(0.5, 0.25), description="ours: globalisation of the RTI step: when the full step's plan is worse "
+        "than the shifted previous plan (objective with slack priced in), try these fractions of the input "
+        "change, then keep the best plan; (): the full step always (plain RTI)")
     relax_state_bounds: bool = Field(
         default=True, description="when both attempts fail, solve the QP once more without the state bounds "
         "(eq 35): all other constraints are soft, so it is always feasible; a measured state near a bound "
         "(large swing, fast) no longer leaves the vehicle without a plan")
     qp_mu0: float = Field(default=1.0e3, gt=0, description="HPIPM initial barrier")
+    qp_refinement_steps: int | None = Field(
+        default=0, ge=0, description="direct backend: iterative-refinement steps of HPIPM's corrector in qp_mode "
+        "(null: the mode's own, balance 2); 0 saved ~7 % per QP at the same iterations and solution on "
+        "closed-loop QPs (the retry mode keeps its own)")
+    qp_row_screen: float | None = Field(
+        default=1.0, gt=0, description="direct backend: rows (collision, workspace) whose linearised value is "
+        "farther than this from its bound at every stage are left out of the QP; the solution is then checked "
+        "against them and re-solved with any it breaks, so the step is the full QP's (exact, not a "
+        "heuristic); null: every row of the present obstacles")
     qp_tolerance: float = Field(default=1e-6, gt=0, description="HPIPM residual tolerances")
     qp_max_iterations: int = Field(default=50, ge=1)
     qp_inf: float = Field(default=1.0e4, gt=0, description="'infinite' QP bound (moderate for HPIPM)")

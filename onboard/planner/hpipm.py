@@ -12,7 +12,10 @@ features instead:
   *masked* (``*_mask`` = 0), so they add no complementarity pair;
 * rows of empty obstacle slots are *dropped*: ``solve`` takes the list of rows to keep and uses the
   workspace built for that row count, so the QP (and its Riccati recursion) grows with the obstacles
-  actually present, not with the slots compiled.
+  actually present, not with the slots compiled; :meth:`StructuredQp.violated` checks a solution against
+  rows left out (row screening, :mod:`onboard.planner.rti`);
+* the per-call functions take raw data pointers, computed once by a caller whose arrays stay put
+  (:meth:`StructuredQp.pointers`, :meth:`StructuredQp.solve_ptrs`).
 
 The QP per stage k is HPIPM's::
 
@@ -66,7 +69,7 @@ typedef struct {
    per stage 0..N-1, nbxm bounded states idxbx; inputs all bounded, the last nsl of them (slacks) only
    from below. */
 mavp_qp *mavp_qp_new(int N, int nxm, int num, int ngm, int ng, int nbxm, const int *idxbx, int nsl,
-                     int mode, double mu0, int iter_max, double tol) {
+                     int mode, double mu0, int iter_max, double tol, int itref_corr_max) {
     mavp_qp *h = calloc(1, sizeof(mavp_qp));
     int k;
     h->N = N; h->nxm = nxm; h->num = num; h->ngm = ngm; h->nbxm = nbxm; h->ng = ng;
@@ -96,6 +99,7 @@ mavp_qp *mavp_qp_new(int N, int nxm, int num, int ngm, int ng, int nbxm, const i
     d_ocp_qp_ipm_arg_set_tol_eq(&tol, &h->arg);
     d_ocp_qp_ipm_arg_set_tol_ineq(&tol, &h->arg);
     d_ocp_qp_ipm_arg_set_tol_comp(&tol, &h->arg);
+    if (itref_corr_max >= 0) h->arg.itref_corr_max = itref_corr_max;  /* before the workspace is sized */
     h->mem[4] = calloc(1, d_ocp_qp_ipm_ws_memsize(&h->dim, &h->arg));
     d_ocp_qp_ipm_ws_create(&h->dim, &h->arg, &h->ws, h->mem[4]);
     h->Cs = calloc((size_t) (ng * nxm + 1), sizeof(double));
@@ -180,9 +184,32 @@ int mavp_qp_solve(mavp_qp *h, const double *A, const double *B, const double *b,
     for (k = 1; k <= N; k++) d_ocp_qp_sol_get_x(k, &h->sol, x_out + (size_t) k * nx);
     return status;
 }
+
+/* Row screening's check: of the n rows in check (of ngm per stage), flag (viol[i] = 1) those whose linearised
+   value C_k x_k + D_k u_k leaves [lg, ug] (the sides the masks keep) by more than tol at some stage k < N
+   (x_0 = 0: no state). Returns the number flagged. */
+int mavp_rows_violated(int N, int nx, int nu, int ngm, const double *C, const double *D, const double *lg,
+                       const double *ug, const double *lg_mask, const double *ug_mask, const int *check, int n,
+                       const double *u_out, const double *x_out, double tol, int *viol) {
+    int i, j, k, count = 0;
+    for (i = 0; i < n; i++) {
+        int row = check[i];
+        viol[i] = 0;
+        for (k = 0; k < N && !viol[i]; k++) {
+            const double *Ck = C + (size_t) k * ngm * nx, *Dk = D + (size_t) k * ngm * nu;
+            const double *xk = x_out + (size_t) k * nx, *uk = u_out + (size_t) k * nu;
+            double v = 0.0;
+            if (k > 0) for (j = 0; j < nx; j++) v += Ck[row + j * ngm] * xk[j];
+            for (j = 0; j < nu; j++) v += Dk[row + j * ngm] * uk[j];
+            if ((lg_mask[row] != 0.0 && v < lg[(size_t) k * ngm + row] - tol) ||
+                (ug_mask[row] != 0.0 && v > ug[(size_t) k * ngm + row] + tol)) viol[i] = 1;
+        }
+        count += viol[i];
+    }
+    return count;
+}
 """
 
-_dbl = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _int = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
 
 
@@ -198,45 +225,64 @@ def load_library(progress: bool = True) -> ctypes.CDLL:
     lib_path = build_shared(C_SOURCE, "hpipm_shim", extra_flags=(
         f"-I{cdir / 'include'}", f"-L{cdir}", f"-Wl,-rpath,{cdir}", "-lhpipm", "-lblasfeo"), progress=progress)
     lib = ctypes.CDLL(os.fspath(lib_path))
+    ptr, c_int, c_dbl = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
     lib.mavp_qp_new.restype = ctypes.c_void_p
-    lib.mavp_qp_new.argtypes = [ctypes.c_int] * 5 + [ctypes.c_int, _int, ctypes.c_int, ctypes.c_int,
-                                                     ctypes.c_double, ctypes.c_int, ctypes.c_double]
+    lib.mavp_qp_new.argtypes = [c_int] * 5 + [c_int, _int, c_int, c_int, c_dbl, c_int, c_dbl, c_int]
     lib.mavp_qp_free.restype = None
     lib.mavp_qp_free.argtypes = [ctypes.c_void_p]
-    lib.mavp_qp_solve.restype = ctypes.c_int
-    lib.mavp_qp_solve.argtypes = ([ctypes.c_void_p] + [_dbl] * 12 + [_int, _dbl, _dbl] + [_dbl] * 4
-                                  + [_dbl, _dbl, ctypes.POINTER(ctypes.c_int), _dbl])
+    # the per-call functions take raw pointers (ndpointer's checks cost ~1 us per argument, 20 per call)
+    lib.mavp_qp_solve.restype = c_int
+    lib.mavp_qp_solve.argtypes = [ptr] * 24
+    lib.mavp_rows_violated.restype = c_int
+    lib.mavp_rows_violated.argtypes = [c_int] * 4 + [ptr] * 7 + [c_int, ptr, ptr, c_dbl, ptr]
     return lib
+
+
+def _ptr(a: np.ndarray, dtype: type = np.float64) -> int:
+    """The data pointer of a C-contiguous array of ``dtype`` (checked: C reads it at fixed strides)."""
+    if a.dtype != dtype or not a.flags.c_contiguous:
+        raise ValueError(f"HPIPM shim needs C-contiguous {np.dtype(dtype)} data, got {a.dtype} {a.shape}")
+    return int(a.__array_interface__["data"][0])
 
 
 class StructuredQp:
     """HPIPM workspaces for one QP shape (N, n_x, n_u, up to ``ng_max`` rows), one per kept-row count.
 
     ``solve`` takes the stage data as arrays with a leading stage axis (matrices column-major per stage,
-    i.e. ``M[k].ravel('F')``) and returns (u (N, n_u), x (N+1, n_x), status, iterations, residuals)."""
+    i.e. ``M[k].ravel('F')``) and returns (u (N, n_u), x (N+1, n_x), status, iterations, residuals); u and x
+    are the object's own buffers, overwritten by the next solve. ``itref_corr_max`` overrides the mode's
+    iterative-refinement steps of the corrector (-1: the mode's; balance has 2, each a further backward-forward
+    pass per IPM iteration). ``prebuild``: make the workspaces for 0..ng_max rows now, so that no solve pays
+    for an allocation (row screening uses many row counts)."""
 
     def __init__(self, N: int, nx: int, nu: int, ng_max: int, idxbx: Sequence[int] | np.ndarray, n_slack: int,
                  lg_mask: np.ndarray, ug_mask: np.ndarray, mode: str, mu0: float, iter_max: int,
-                 tol: float, progress: bool = True) -> None:
+                 tol: float, progress: bool = True, itref_corr_max: int = -1, prebuild: bool = False) -> None:
         self._lib = load_library(progress)
         self.N, self.nx, self.nu, self.ng_max = N, nx, nu, ng_max
         self.idxbx = np.ascontiguousarray(idxbx, np.int32)
         self.n_slack = n_slack
         self.lg_mask = np.ascontiguousarray(lg_mask, float)
         self.ug_mask = np.ascontiguousarray(ug_mask, float)
-        self._opts = (MODES[mode], float(mu0), int(iter_max), float(tol))
+        self._opts = (MODES[mode], float(mu0), int(iter_max), float(tol), int(itref_corr_max))
         self._handles: dict[int, int] = {}
         self._u = np.zeros((N, nu))
         self._x = np.zeros((N + 1, nx))
         self._res = np.zeros(4)
         self._iter = ctypes.c_int(0)
+        self._viol = np.zeros(max(ng_max, 1), np.int32)
+        self._fixed = (_ptr(self.lg_mask), _ptr(self.ug_mask))
+        self._outs = (_ptr(self._u), _ptr(self._x), ctypes.addressof(self._iter), _ptr(self._res))
+        if prebuild:
+            for ng in range(ng_max + 1):
+                self._handle(ng)
 
     def _handle(self, ng: int) -> int:
         h = self._handles.get(ng)
         if h is None:
-            mode, mu0, it, tol = self._opts
+            mode, mu0, it, tol, itref = self._opts
             h = self._lib.mavp_qp_new(self.N, self.nx, self.nu, self.ng_max, ng, self.idxbx.size, self.idxbx,
-                                      self.n_slack, mode, mu0, it, tol)
+                                      self.n_slack, mode, mu0, it, tol, itref)
             if not h:
                 raise MemoryError("HPIPM workspace allocation failed")
             self._handles[ng] = h
@@ -246,11 +292,36 @@ class StructuredQp:
               q: np.ndarray, r: np.ndarray, C: np.ndarray, D: np.ndarray, lg: np.ndarray, ug: np.ndarray,
               rows: np.ndarray, lbx: np.ndarray, ubx: np.ndarray, lbu: np.ndarray, ubu: np.ndarray,
               ) -> tuple[np.ndarray, np.ndarray, int, int, np.ndarray]:
+        return self.solve_ptrs(self.pointers(A, B, b, Q, S, R, q, r, C, D, lg, ug, lbx, ubx, lbu, ubu), rows)
+
+    @staticmethod
+    def pointers(*arrays: np.ndarray) -> tuple[int, ...]:
+        """The data pointers of (A, B, b, Q, S, R, q, r, C, D, lg, ug, lbx, ubx, lbu, ubu) for
+        :meth:`solve_ptrs`: a caller whose arrays stay put (views of one buffer) computes them once."""
+        if len(arrays) != 16:
+            raise ValueError(f"16 arrays expected, got {len(arrays)}")
+        return tuple(_ptr(a) for a in arrays)
+
+    def solve_ptrs(self, ptrs: tuple[int, ...], rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, int, int,
+                                                                          np.ndarray]:
+        """:meth:`solve` on data given by :meth:`pointers` (the arrays must still be alive and unmoved)."""
         rows = np.ascontiguousarray(rows, np.int32)
-        status = self._lib.mavp_qp_solve(self._handle(int(rows.size)), A, B, b, Q, S, R, q, r, C, D, lg, ug,
-                                         rows, self.lg_mask, self.ug_mask, lbx, ubx, lbu, ubu, self._u, self._x,
-                                         ctypes.byref(self._iter), self._res)
-        return self._u.copy(), self._x.copy(), int(status), int(self._iter.value), self._res.copy()
+        lmask, umask = self._fixed
+        status = self._lib.mavp_qp_solve(self._handle(int(rows.size)), *ptrs[:12], _ptr(rows, np.int32), lmask,
+                                         umask, *ptrs[12:], *self._outs)
+        return self._u, self._x, int(status), int(self._iter.value), self._res
+
+    def violated(self, C: np.ndarray, D: np.ndarray, lg: np.ndarray, ug: np.ndarray, check: np.ndarray,
+                 tol: float) -> np.ndarray:
+        """Of the rows ``check`` (left out of the last solve), those whose linearised value at the last
+        solution leaves their bounds by more than ``tol`` at some stage."""
+        check = np.ascontiguousarray(check, np.int32)
+        if check.size == 0:
+            return check
+        n = self._lib.mavp_rows_violated(self.N, self.nx, self.nu, self.ng_max, _ptr(C), _ptr(D), _ptr(lg),
+                                         _ptr(ug), *self._fixed, _ptr(check, np.int32), int(check.size),
+                                         self._outs[0], self._outs[1], float(tol), _ptr(self._viol, np.int32))
+        return check[self._viol[:check.size] != 0] if n else check[:0]
 
     def __del__(self) -> None:
         lib = getattr(self, "_lib", None)

@@ -26,6 +26,7 @@ import numpy as np
 
 from onboard.model.layout import NU, NX, POS, VEL
 from onboard.model.params import VehicleParams
+from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
 from onboard.planner.codegen import NumpyCall
 from onboard.planner.config import PlannerConfig, SolverMethod
@@ -59,7 +60,7 @@ def make_method(problem: PlannerProblem, method: SolverMethod | str | None = Non
 
 def _vec(v: Sequence[float] | np.ndarray, n: int, what: str) -> np.ndarray:
     a = np.asarray(v, float).ravel()
-    if a.size != n or not np.all(np.isfinite(a)):
+    if a.size != n or not np.isfinite(a).all():
         raise PlannerInputError(f"{what} must be {n} finite numbers, got {a}")
     return a
 
@@ -73,8 +74,15 @@ class Planner:
         self.vehicle = vehicle
         self.problem = PlannerProblem(config, vehicle)
         self.method = make_method(self.problem, method, progress)
-        self._assess_np = NumpyCall(self.problem.assess)  # after make_method: it may swap in a compiled one
+        # the fused assessment (onboard.planner.assess); the RTI method compiles it with its linearisation
+        self._assess_np = NumpyCall(getattr(self.method, "assess_fn", None) or assess_function(self.problem))
+        N = self.problem.N
+        n_x, n_s = NX * (N + 1), NS * (N + 1)
+        self._assess_split = (n_x, n_x + n_s, n_x + 2 * n_s)
+        self._zeros_X = np.zeros((NX, N + 1))
+        self._zeros_P = np.zeros((self.problem.np, N + 1))
         self._prev: Iterate | None = None
+        self._biased_now = False
         self._prev_U: np.ndarray | None = None
         self._failures = 0
         self._goal: np.ndarray | None = None
@@ -135,7 +143,9 @@ class Planner:
         if start_enu_m is not None:
             start = _vec(start_enu_m, 3, "start_enu_m")
         else:
-            if self._goal is None or not np.allclose(self._goal, goal) or self._start is None:
+            # np.allclose(self._goal, goal) (default tolerances), without its overhead (both are finite)
+            if self._goal is None or self._start is None or \
+                    not (np.abs(self._goal - goal) <= 1e-8 + 1e-5 * np.abs(goal)).all():
                 self._start = x0[POS].copy()
             start = self._start
         self._goal = goal
@@ -157,6 +167,7 @@ class Planner:
         if biased:
             raw = RawOutcome(iterate=raw.iterate, ok=raw.ok, converged=raw.converged, out_of_time=raw.out_of_time,
                              iterations=raw.iterations, message=f"{raw.message}, stall: sideways guess")
+        self._biased_now = biased  # the deadlock breaker's plan is worse on purpose: not damped (_damp)
         res = self._result(x0, sp, raw, guess, budget, t0)
         if self._symmetric_block(x0, goal, obstacles, sp, res):
             self._stalled = self.config.deadlock.cycles
@@ -259,14 +270,14 @@ class Planner:
                 sp: StageParameters | None) -> _Assessed:
         """The plan made of U: rollout, slack it needs (column 0: the measured state), objective."""
         pr = self.problem
-        P = sp.P if sp is not None else np.zeros((pr.np, pr.N + 1))
-        X, G, J0, defect, PL = self._assess_np(x0, U, X_it if X_it is not None else np.zeros((NX, pr.N + 1)),
-                                               P, pr.pv)
-        S = pr.slack_from_g(G)
-        S[:, 0] = pr.slack_from_g(G[:, :1], physical=True)[:, 0]  # the measured state: the room, no margin
-        w_slack = float(P[pr.layout.w_slack, 0])
-        J = float(J0[0, 0]) + w_slack * float(S[:, 1:].sum())
-        return _Assessed(X, S, J, float(defect[0, 0]) if X_it is not None else 0.0, PL)
+        P = sp.P if sp is not None else self._zeros_P
+        out = self._assess_np.raw(x0, U, X_it if X_it is not None else self._zeros_X, P, pr.pv)[0].copy()
+        a, b, c = self._assess_split
+        N1 = pr.N + 1
+        X = out[:a].reshape(N1, NX).T       # column-major (16, N+1)
+        S = out[a:b].reshape(N1, NS).T
+        PL = out[b:c].reshape(N1, 3).T
+        return _Assessed(X, S, float(out[c]), float(out[c + 1]) if X_it is not None else 0.0, PL)
 
     def _result(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, guess: Iterate,
                 budget: float | None, t0: float) -> PlanResult:
@@ -274,6 +285,7 @@ class Planner:
         status: PlanStatus
         if raw.ok:
             raw, a = self._refine(x0, sp, raw, budget, t0)
+            raw, a = self._damp(x0, sp, raw, a)
             U = raw.iterate.U
             elapsed = time.perf_counter() - t0
             over = budget is not None and elapsed > budget
@@ -333,6 +345,37 @@ class Planner:
             raw = RawOutcome(iterate=raw.iterate, ok=raw.ok, converged=raw.converged, out_of_time=raw.out_of_time,
                              iterations=iterations, message=f"{raw.message}, refined")
         return raw, a
+
+    def _damp(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, a: _Assessed,
+               ) -> tuple[RawOutcome, _Assessed]:
+        """Globalisation of the real-time iteration (``solver.step_fractions``): a full Gauss-Newton step that
+        makes the plan worse than the shifted previous plan (by the objective with the slack priced in, an
+        exact-penalty merit function) is shortened along the input change, U_prev + alpha (U - U_prev); the
+        first fraction that beats the previous plan is taken, else the best of all. Without it, crowded or
+        tightly constrained scenes drove a period-2 oscillation: the step from plan A landed on plan B and
+        the step from B back on A, with full-deflection commands every other cycle."""
+        fractions = self.config.solver.step_fractions
+        if not fractions or self._prev_U is None or self._biased_now:
+            return raw, a
+        Up = self._shift_u(self._prev_U)
+        ap = self._assess(x0, Up, None, sp)
+        if a.J <= ap.J:
+            return raw, a
+        U = raw.iterate.U
+        best, best_a, best_f = U, a, 1.0
+        for f in fractions:
+            Uf = Up + f * (U - Up)
+            af = self._assess(x0, Uf, None, sp)
+            if af.J < best_a.J:
+                best, best_a, best_f = Uf, af, f
+            if af.J <= ap.J:
+                break
+        if ap.J < best_a.J:
+            best, best_a, best_f = Up, ap, 0.0
+        it = raw.iterate
+        iterate = Iterate(X=best_a.X, U=best, S=best_a.S, lam_g=it.lam_g, lam_x=it.lam_x)
+        return RawOutcome(iterate=iterate, ok=raw.ok, converged=False, out_of_time=raw.out_of_time,
+                          iterations=raw.iterations, message=f"{raw.message}, step x{best_f:g}"), best_a
 
     @staticmethod
     def _shift_u(U: np.ndarray) -> np.ndarray:

@@ -318,6 +318,10 @@ class PlannerProblem:
             c[i] = lo + np.where(u <= span, u, 2 * span - u)
         return c
 
+    @cached_property
+    def _weights(self) -> dict[str, float]:
+        return self.config.weights.model_dump()  # the config is frozen
+
     def parameters(self, x0: np.ndarray, goal_enu_m: Vec3, start_enu_m: Vec3,
                    obstacles: Sequence[ObstacleEstimate], weights: dict[str, float] | None = None,
                    disturbance_n: Sequence[float] | np.ndarray | None = None) -> StageParameters:
@@ -329,7 +333,7 @@ class PlannerProblem:
         predicted at constant velocity, c_k = c + v k dt.
         """
         cfg, L, N = self.config, self.layout, self.N
-        w = cfg.weights.model_dump()
+        w = dict(self._weights)
         if weights:
             w.update(weights)
         p_q = np.asarray(x0, float)[POS]
@@ -348,9 +352,8 @@ class PlannerProblem:
             lim = cfg.limits.disturbance_max_n
             P[L.disturbance] = np.clip(d, -lim, lim)[:, None]
         oc = cfg.obstacles
-        in_range = sorted(((float(np.linalg.norm(o.center_enu_m - p_q)), o) for o in obstacles
-                           if np.linalg.norm(o.center_enu_m - p_q) <= oc.detection_range_m),
-                          key=lambda t: t[0])
+        dist = [(float(np.linalg.norm(o.center_enu_m - p_q)), o) for o in obstacles]  # one norm each
+        in_range = sorted((t for t in dist if t[0] <= oc.detection_range_m), key=lambda t: t[0])
         kept = sorted((o for _, o in in_range[:self.K]), key=lambda o: o.name)
         dropped = tuple(o.name for _, o in in_range[self.K:])
         t = np.arange(N + 1) * self.dt

@@ -19,8 +19,18 @@ through casadi's ``conic('hpipm')`` (``casadi``, kept as the cross-check; a test
 The per-stage linearisation is one SX function mapped over the horizon in an MX function, so its size
 does not grow with N; with ``solver.compile`` the whole linearisation (and the plan assessment) is
 generated as C, compiled with gcc -O3 and cached on disk (:mod:`onboard.planner.codegen`): a few seconds
-for a first build, ~0.1 s to load. ``max_iterations`` > 1 turns RTI into a full-step Gauss-Newton SQP
-(used to check that it converges to IPOPT's solution).
+for a first build, ~0.1 s to load.
+
+Row screening (``solver.qp_row_screen``, direct backend): a row (collision or workspace) whose value at the
+linearisation point is farther than the screen from its bound at every stage is left out of the QP; the step
+is then checked against the left-out rows (C_k dx_k + D_k du_k within [lg, ug], in C) and, if it breaks any,
+solved again with them added (after ``SCREEN_ROUNDS`` such rounds, with every row). A step that keeps every
+left-out row is a KKT point of the full QP (those rows hold, with zero multipliers): the same step, from a
+smaller QP (closed-loop QPs kept ~5 of 18-36 rows, re-solved in ~1 %). The screen is in each row's own units:
+metres for the workspace rows, the ellipsoid's quadric (0 on S_o) for the collision rows.
+
+``max_iterations`` > 1 turns RTI into a full-step Gauss-Newton SQP (used to check that it converges to
+IPOPT's solution).
 """
 
 from __future__ import annotations
@@ -32,6 +42,7 @@ import numpy as np
 
 from onboard.model.layout import NU, NX
 from onboard.model.params import N_PARAMS
+from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, RawOutcome
 from onboard.planner.codegen import NumpyCall, compile_functions
 from onboard.planner.hpipm import StructuredQp
@@ -39,6 +50,8 @@ from onboard.planner.problem import FREE_STAGES, NS, SLOT_FIELDS, PlannerProblem
 
 NV = NU + NS  # controls of a QP stage: input step and next stage's slacks
 RELAXED_NOTE = ", state bounds relaxed"  # in a solve's message when the last QP attempt dropped them
+QP_BLOCKS = ("A", "B", "b", "Q", "S", "R", "q", "r", "C", "D", "lg", "ug", "lbx", "ubx", "lbu", "ubu")
+SCREEN_ROUNDS = 2  # row screening: re-solves adding the rows a step broke, then one with every row
 
 
 class RtiMethod:
@@ -59,12 +72,20 @@ class RtiMethod:
             self._build_direct_qp(progress)
         else:
             self._build_qp_functions(N)
-        if self.cfg.compile:  # the whole linearisation (stage functions, map, assembly) and the assessment
-            self.lin, assess = compile_functions([self.lin, pr.assess],
-                                                 tag=f"rti{'b' if self.direct else ''}_N{N}_K{K}",
-                                                 progress=progress)
+        self.assess_fn = assess_function(pr)  # the planner's fused plan assessment (onboard.planner.assess)
+        if self.cfg.compile:  # the whole linearisation (stage functions, map, assembly) and the assessments
+            self.lin, assess, self.assess_fn = compile_functions([self.lin, pr.assess, self.assess_fn],
+                                                                 tag=f"rti{'b' if self.direct else ''}_N{N}_K{K}",
+                                                                 progress=progress)
             pr.assess = assess  # type: ignore[misc]  # same function, compiled
         self._lin_np = NumpyCall(self.lin) if self.direct else None
+        if self._lin_np is not None:  # the blocks as fixed views of lin's own output buffer (no copy per call)
+            v = self._lin_np.raw(*[np.zeros(self.lin.size_in(i)) for i in range(self.lin.n_in())])[0]
+            self._bl = {k: v[s] for k, s in self._blocks.items()}
+            self._bl_relaxed = {**self._bl, "lbx": np.full_like(self._bl["lbx"], -self.cfg.qp_inf),
+                                "ubx": np.full_like(self._bl["ubx"], self.cfg.qp_inf)}
+            self._ptrs = {relaxed: StructuredQp.pointers(*[b[k] for k in QP_BLOCKS])
+                          for relaxed, b in ((False, self._bl), (True, self._bl_relaxed))}
         nz_stage = NX + NV
         # index maps from the QP primal vector into X (16, N+1), U (3, N), S (3, N+1)
         self.n_y = NV + (N - 1) * nz_stage + NX
@@ -220,35 +241,65 @@ class RtiMethod:
         self._slot_rows = np.arange(K3, dtype=np.int32).reshape(pr.K, 3)
         self._active_idx = np.array([pr.layout.slot(j) + SLOT_FIELDS - 1 for j in range(pr.K)])
         c = self.cfg
+        screen = c.qp_row_screen is not None
         self.dqp: dict[str, StructuredQp] = {
             mode: StructuredQp(pr.N, NX, NV, pr.ng, self.idxbx, NS, lg_mask, ug_mask, mode, c.qp_mu0,
-                               c.qp_max_iterations, c.qp_tolerance, progress)
+                               c.qp_max_iterations, c.qp_tolerance, progress,
+                               itref_corr_max=-1 if mode != c.qp_mode or c.qp_refinement_steps is None
+                               else c.qp_refinement_steps, prebuild=screen and mode == c.qp_mode)
             for mode in dict.fromkeys([c.qp_mode, c.qp_retry_mode]) if mode != "none"}
+        # row screening: +inf where a side is no constraint, so a row's margin is its kept sides' least
+        self._lo_off = np.where(lg_mask > 0, 0.0, np.inf)
+        self._hi_off = np.where(ug_mask > 0, 0.0, np.inf)
+        self._rows_cache: dict[bytes, np.ndarray] = {}
+        # the last solve's row screening: (rows screened in, rows in the QP that counted, rows of the present
+        # obstacles and the workspace)
+        self.last_qp_rows: tuple[int, int, int] = (0, 0, 0)
 
-    def _solve_direct(self, X: np.ndarray, U: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, int, str]:
-        """Linearise, solve the structured QP with only the active slots' rows, return y in the casadi
-        layout (so :meth:`_unpack` serves both backends)."""
+    def _solve_direct(self, X: np.ndarray, U: np.ndarray, P: np.ndarray,
+                      ) -> tuple[np.ndarray | None, np.ndarray | None, int, str]:
+        """Linearise, solve the structured QP with only the active slots' rows (and of those, with
+        ``solver.qp_row_screen``, only the rows near their bounds, checked afterwards), return HPIPM's
+        (du|s (N, NV), dx (N+1, NX)) or None on failure."""
         assert self._lin_np is not None
-        v = self._lin_np(X, U, P, self.problem.pv)[0].ravel()
-        bl = {k: v[s] for k, s in self._blocks.items()}
+        self._lin_np.raw(X, U, P, self.problem.pv)  # fills the buffer self._bl views
+        bl = self._bl
         active = P[self._active_idx, 0] > 0.5
-        rows = np.concatenate([self._slot_rows[active].ravel(), self._ws_rows])
+        key = active.tobytes()
+        rows = self._rows_cache.get(key)
+        if rows is None:
+            rows = np.concatenate([self._slot_rows[active].ravel(), self._ws_rows]).astype(np.int32)
+            self._rows_cache[key] = rows
+        keep, drop = rows, rows[:0]
+        thr = self.cfg.qp_row_screen
+        if thr is not None and rows.size:
+            N, ng = self.problem.N, self.problem.ng
+            margin = np.minimum(self._lo_off - bl["lg"].reshape(N, ng), self._hi_off + bl["ug"].reshape(N, ng))
+            near = ~(margin.min(axis=0)[rows] > thr)  # NaN: kept (the QP then fails, as without screening)
+            keep, drop = rows[near], rows[~near]
         status, msg = -1, "no QP mode"
-        inf = self.cfg.qp_inf
+        tol = self.cfg.qp_tolerance
         for mode, relaxed in self._attempts():
-            lbx, ubx = (np.full_like(bl["lbx"], -inf), np.full_like(bl["ubx"], inf)) if relaxed \
-                else (bl["lbx"], bl["ubx"])
-            u, x, status, iters, _res = self.dqp[mode].solve(
-                bl["A"], bl["B"], bl["b"], bl["Q"], bl["S"], bl["R"], bl["q"], bl["r"], bl["C"], bl["D"],
-                bl["lg"], bl["ug"], rows, lbx, ubx, bl["lbu"], bl["ubu"])
-            if status == 0 and np.all(np.isfinite(u)) and np.all(np.isfinite(x)):
-                y = np.empty(self.n_y)
-                y[self._ix] = x[1:].T
-                y[self._iu] = u[:, :NU].T
-                y[self._is] = u[:, NU:].T
-                return y, 0, f"hpipm {mode} ok ({iters} QP iterations){RELAXED_NOTE if relaxed else ''}"
+            b = self._bl_relaxed if relaxed else bl
+            qp = self.dqp[mode]
+            k_rows, d_rows, rounds = keep, drop, 0
+            while True:
+                u, x, status, iters, _res = qp.solve_ptrs(self._ptrs[relaxed], k_rows)
+                if status != 0 or d_rows.size == 0:
+                    break
+                bad = qp.violated(b["C"], b["D"], b["lg"], b["ug"], d_rows, tol)
+                if bad.size == 0:
+                    break  # the left-out rows hold: this is the full QP's solution too
+                rounds += 1
+                if rounds >= SCREEN_ROUNDS:
+                    k_rows, d_rows = rows, rows[:0]
+                else:
+                    k_rows, d_rows = np.union1d(k_rows, bad).astype(np.int32), np.setdiff1d(d_rows, bad)
+            self.last_qp_rows = (int(keep.size), int(k_rows.size), int(rows.size))
+            if status == 0 and np.isfinite(u).all() and np.isfinite(x[1:]).all():
+                return u, x, 0, f"hpipm {mode} ok ({iters} QP iterations){RELAXED_NOTE if relaxed else ''}"
             msg = f"hpipm status {status}"
-        return np.full(self.n_y, np.nan), status if status != 0 else -1, msg
+        return None, None, status if status != 0 else -1, msg
 
     def _attempts(self) -> list[tuple[str, bool]]:
         """QP attempts in order, (HPIPM mode, state bounds relaxed): the configured mode, the retry mode, and
@@ -304,6 +355,19 @@ class RtiMethod:
         step = float(max(np.max(np.abs(dX)), np.max(np.abs(dU))))
         return Xn, Un, S, step
 
+    @staticmethod
+    def _unpack_direct(du: np.ndarray, dx: np.ndarray, X: np.ndarray, U: np.ndarray,
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """As :meth:`_unpack`, from HPIPM's stage-major (du|s (N, NV), dx (N+1, NX); dx_0 unused)."""
+        dX, dU = dx[1:].T, du[:, :NU].T
+        Xn = X.copy()
+        Xn[:, 1:] += dX
+        Un = U + dU
+        S = np.zeros((NS, X.shape[1]))
+        np.maximum(du[:, NU:].T, 0.0, out=S[:, 1:])
+        step = float(max(np.abs(dX).max(), np.abs(dU).max()))
+        return Xn, Un, S, step
+
     def solve(self, x0: np.ndarray, P: np.ndarray, guess: Iterate, t_budget_s: float | None) -> RawOutcome:
         pv = self.problem.pv
         X = guess.X.copy()
@@ -316,7 +380,7 @@ class RtiMethod:
         for it in range(1, self.cfg.max_iterations + 1):
             t_it = time.perf_counter()
             if self.direct:
-                y, status, qmsg = self._solve_direct(X, U, P)
+                du, dx, status, qmsg = self._solve_direct(X, U, P)
             else:
                 H, q, A, lba, uba, lbx, ubx, _c = self.lin(X, U, P, pv)
                 y, status, qmsg = self._solve_qp({"h": H, "g": q, "a": A, "lba": lba, "uba": uba, "lbx": lbx,
@@ -326,7 +390,11 @@ class RtiMethod:
                 ok = it > 1 and ok  # an earlier iterate stays usable
                 it -= 1
                 break
-            X, U, S, step = self._unpack(y, X, U)
+            if self.direct:
+                assert du is not None and dx is not None
+                X, U, S, step = self._unpack_direct(du, dx, X, U)
+            else:
+                X, U, S, step = self._unpack(y, X, U)
             ok = True
             msg = qmsg
             if step < self.cfg.tolerance:

@@ -6,6 +6,7 @@ import numpy as np
 
 from onboard.model import hover_state, step
 from onboard.planner import Planner
+from onboard.planner.base import Iterate
 from onboard.planner.config import PlannerConfig
 
 from .conftest import person
@@ -16,8 +17,10 @@ def _with(cfg: PlannerConfig, **solver: object) -> PlannerConfig:
 
 
 def test_the_direct_hpipm_qp_and_casadis_conic_interface_take_the_same_step(small_config, vehicle) -> None:
-    # one person in two slots: the direct QP drops the empty slot's rows, casadi's keeps them (a_j = 0)
-    direct = Planner(_with(small_config, qp_backend="hpipm", qp_mode="robust", qp_tolerance=1e-9), vehicle)
+    # one person in two slots: the direct QP drops the empty slot's rows, casadi's keeps them (a_j = 0); every
+    # other row is kept here (no row screening), as in casadi's: screening has its own tests below
+    direct = Planner(_with(small_config, qp_backend="hpipm", qp_mode="robust", qp_tolerance=1e-9,
+                           qp_row_screen=None), vehicle)
     conic = Planner(_with(small_config, qp_backend="casadi", qp_mode="robust", qp_tolerance=1e-9), vehicle)
     x = hover_state((-1.5, 0.1, 1.1), swing_rad=(0.08, -0.05))
     people = [person("p", 0.3, 0.0, vx=-0.5)]
@@ -28,6 +31,47 @@ def test_the_direct_hpipm_qp_and_casadis_conic_interface_take_the_same_step(smal
         np.testing.assert_allclose(a.u_traj, b.u_traj, atol=1e-5)
         assert abs(a.cost - b.cost) <= 1e-6 * b.cost
         x = step(x, a.u0.as_array(), small_config.dt_s, "rk4", vehicle)
+
+
+
+def test_row_screening_takes_the_full_qps_step(small_config, vehicle) -> None:
+    # rows far from their bounds are left out of the QP and checked afterwards: the same step as with every row
+    screened = Planner(_with(small_config, qp_mode="robust", qp_tolerance=1e-9), vehicle)
+    full = Planner(_with(small_config, qp_mode="robust", qp_tolerance=1e-9, qp_row_screen=None), vehicle)
+    assert screened.config.solver.qp_row_screen is not None  # the default screens
+    x = hover_state((-1.0, 0.1, 1.1), swing_rad=(0.08, -0.05))
+    people = [person("p", 0.0, 0.0, vx=-0.5)]
+    left_out = 0
+    for _ in range(6):
+        a = screened.solve(x, (2.0, 0.0, 1.1), people)
+        b = full.solve(x, (2.0, 0.0, 1.1), people)
+        assert a.status.fresh and b.status.fresh
+        np.testing.assert_allclose(a.u_traj, b.u_traj, atol=1e-5)
+        assert abs(a.cost - b.cost) <= 1e-6 * b.cost
+        _, used, present = screened.method.last_qp_rows  # type: ignore[attr-defined]
+        left_out += present - used
+        x = step(x, b.u0.as_array(), small_config.dt_s, "rk4", vehicle)
+    assert left_out > 0
+
+
+def test_a_row_the_screened_step_breaks_is_put_back(small_config, vehicle) -> None:
+    # 0.45 m from the wall at x = 2.95 (3 m less the tracking margin), goal beyond it: with a 5 cm screen the wall
+    # row is left out, the cold-start step crosses it, and the check puts it back: the full QP's step
+    x0 = hover_state((2.5, 0.0, 1.1))
+    out = {}
+    for screen in (0.05, None):
+        planner = Planner(_with(small_config, qp_mode="robust", qp_tolerance=1e-9, qp_row_screen=screen), vehicle)
+        pr = planner.problem
+        P = pr.parameters(x0, np.array([6.0, 0.0, 1.1]), x0[6:9], []).P
+        U = np.zeros((3, pr.N))
+        guess = Iterate(X=planner._assess(x0, U, None, None).X, U=U, S=np.zeros((3, pr.N + 1)))
+        out[screen] = planner.method.solve(x0, P, guess, None)
+        assert out[screen].ok
+        first, used, present = planner.method.last_qp_rows  # type: ignore[attr-defined]
+        if screen is not None:
+            assert first < used < present  # screened out, then put back
+    np.testing.assert_allclose(out[0.05].iterate.U, out[None].iterate.U, atol=1e-5)
+    assert np.max(out[0.05].iterate.X[6]) <= 2.95 + 1e-6
 
 
 def _fly_head_on(planner: Planner, steps: int) -> np.ndarray:

@@ -1,0 +1,42 @@
+"""Globalisation of the real-time iteration: a full Gauss-Newton step that makes the plan worse than the
+shifted previous plan is shortened. Table IV's slalom (our layout, configs/scenarios/slalom_task.yaml) in
+front of its first gate drove the plain RTI into a period-2 oscillation: plan A's step landed on plan B and
+B's back on A, full-deflection pitch commands every other cycle, and the vehicle hovered in place."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mavp.sim.scenario import load_scenario
+from onboard import model
+from onboard.planner.planner import Planner
+from onboard.planner.types import ObstacleEstimate
+
+GOAL = (2.5, 0.0, 1.0)
+
+
+def _slalom() -> list[ObstacleEstimate]:
+    return [ObstacleEstimate(o.name, np.array(o.position_m), np.zeros(3), np.array(o.size_m))
+            for o in load_scenario("slalom_task").obstacles]
+
+
+@pytest.mark.parametrize("damped", [True, False])
+def test_the_damped_rti_steps_through_the_first_gate_where_the_plain_one_oscillates(small_config, vehicle,
+                                                                                   damped: bool) -> None:
+    cfg = small_config.replace(solver={**small_config.solver.model_dump(),
+                                       "step_fractions": (0.5, 0.25) if damped else ()})
+    planner, x, obs = Planner(cfg, vehicle, progress=False), model.hover_state((-2.5, 0.0, 1.0)), _slalom()
+    jumps, prev = 0, None
+    for _ in range(120):   # 6 s on the planner's own model
+        u = planner.solve(x, GOAL, obs).u0.as_array()
+        if prev is not None and abs(u[0] - prev[0]) > np.radians(20):
+            jumps += 1     # a pitch command 20 deg away from the last one, 50 ms earlier
+        prev = u
+        x = model.step(x, u, cfg.dt_s, "rk2", vehicle)
+    if damped:
+        assert jumps <= 5
+        assert x[6] > -1.3 and x[7] < -0.44   # beside the first pole, in the gate (y < -0.44 m)
+    else:
+        assert jumps > 40
+        assert x[6] < -2.0                    # hovering in front of the gate
