@@ -51,14 +51,13 @@ def scalar(ftype: str, name: str) -> st.SearchStrategy[Any]:
         return floats(32)
     if ftype == "double":
         return floats(64)
-    if name in ("target_system", "target_component"):
-        return st.one_of(st.sampled_from([0, 1, 1, 1]), st.integers(0, 255))
-    if name == "command":
-        return st.one_of(st.sampled_from(COMMANDS), st.integers(0, 2**16 - 1))
-    if name == "custom_mode":
-        return st.one_of(st.sampled_from([0, 2, 4, 5, 9, 20]), st.integers(0, 2**32 - 1))
     lo, hi = INT_RANGES[ftype]
-    return st.one_of(st.sampled_from([lo, hi, 0, 1]), st.integers(lo, hi))
+    # favoured values by field name, kept inside the field's own wire range (HIGH_LATENCY2's custom_mode is a
+    # uint16, not COMMAND_LONG's uint32: an out-of-range draw made pymavlink's pack raise mid-generation)
+    favoured = {"target_system": [0, 1, 1, 1], "target_component": [0, 1, 1, 1], "command": COMMANDS,
+                "custom_mode": [0, 2, 4, 5, 9, 20]}.get(name, [lo, hi, 0, 1])
+    favoured = [v for v in favoured if lo <= v <= hi] or [lo, hi]
+    return st.one_of(st.sampled_from(favoured), st.integers(lo, hi))
 
 
 def field_values(cls: Any) -> st.SearchStrategy[list[Any]]:

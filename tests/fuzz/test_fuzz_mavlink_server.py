@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -21,7 +22,7 @@ from sim_bridge.demo import BridgeProcess, MavClient, free_udp_port
 from sim_bridge.mavlink_server import MavlinkServer, Origin, Snapshot
 from sim_bridge.params import ParamServer
 from sim_bridge.signing import SigningGuard
-from tests.fuzz.mavlink_strategies import BY_NAME, floats, frames, messages, pack
+from tests.fuzz.mavlink_strategies import BY_NAME, field_values, floats, frames, messages, pack
 
 FAST = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 START_MODES = [(CopterMode.STABILIZE, False), (CopterMode.GUIDED, True), (CopterMode.GUIDED_NOGPS, True)]
@@ -220,3 +221,17 @@ def test_the_real_bridge_survives_a_hostile_stream_over_udp_and_reports_its_refu
     refused = report["mavlink"]["refused"]
     assert sent == 1000 and sum(refused.values()) > 0 and refused.get("handler_error", 0) == 0
     assert all(v is not None for v in report["final"]["pos_enu_m"]), "non-finite final state"
+
+
+@pytest.mark.parametrize("name", sorted(BY_NAME))
+def test_every_message_types_hostile_fields_stay_inside_their_wire_ranges(name: str):
+    """The strategy itself must never fail to pack (an out-of-range favoured value once made generation
+    raise inside hypothesis, which then replayed for minutes and timed the bridge test out)."""
+    cls = BY_NAME[name]
+
+    @settings(max_examples=8, deadline=None, database=None, suppress_health_check=list(HealthCheck))
+    @given(field_values(cls))
+    def packs(values: list) -> None:
+        assert pack(cls(*values))
+
+    packs()
