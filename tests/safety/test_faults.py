@@ -108,9 +108,15 @@ def test_a_restarted_onboard_process_takes_over_and_holds_position(tmp_path: Pat
     hovering = [c for c in restarted if c["state"] == "hover"]
     assert len(hovering) > 20 and all(c["setpoint"] is not None for c in hovering)
     truth = json.loads((tmp_path / "truth.json").read_text())
-    # while the process was down (t = 3..5 s), GUID_TIMEOUT (0.5 s) levelled the vehicle: no runaway
-    gap = [r for r in truth["trajectory"] if 3.6 <= r["t_s"] <= 5.0]
-    assert gap and all(abs(r["u"][0]) < 1e-9 and abs(r["u"][1]) < 1e-9 for r in gap)
+    # the process was killed at t >= 3 s (when the conductor saw it: later on a loaded machine) and was down
+    # 2 s: GUID_TIMEOUT (0.5 s) after the last setpoint came in, the autopilot held the vehicle level for the
+    # rest of the outage (no runaway on the last setpoint)
+    traj = [r for r in truth["trajectory"] if r["t_s"] >= 3.0]
+    level = next(k for k, r in enumerate(traj) if not any(r["u"][:2]))
+    last_new = max((k for k in range(1, level) if traj[k]["u"] != traj[k - 1]["u"]), default=0)
+    assert traj[level]["t_s"] - traj[last_new]["t_s"] <= 0.5 + 0.06   # GUID_TIMEOUT, one 50 ms period slack
+    held = [r for r in traj[level:] if r["t_s"] <= traj[level]["t_s"] + 1.3]
+    assert len(held) > 50 and all(not any(r["u"][:2]) for r in held)
 
 
 def test_a_pilot_mode_change_stops_the_setpoint_stream(tmp_path: Path) -> None:
