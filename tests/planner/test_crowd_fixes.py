@@ -73,6 +73,23 @@ def test_a_person_blocks_the_rooms_height_and_a_low_bar_does_not(small_config, v
     assert P[pr.layout.slot(0) + 5, 0] < 2.0  # planar_collision off: S_o keeps its ellipsoid
 
 
+def _height_profiles(cfg: PlannerConfig, vehicle: model.VehicleParams, person_x: float,
+                     heights: tuple[float, float], solves: int, pushed_m: float) -> dict[float, np.ndarray]:
+    """Hovering at its goal beside a person at x = person_x, at each height: the plan's height profile
+    minus the height, after a few receding-horizon solves (so the RTI iterate settles); every plan must
+    move away from the person by at least pushed_m."""
+    planner = Planner(cfg, vehicle, progress=False)
+    dz = {}
+    for z in heights:
+        planner.reset()
+        x = model.hover_state((0.0, 0.0, z))
+        for _ in range(solves):
+            plan = planner.solve(x, (0.0, 0.0, z), [person("p", person_x, 0.0)])
+        assert plan.x_traj[-1, 6] < -pushed_m
+        dz[z] = plan.x_traj[:, 8] - z
+    return dz
+
+
 @pytest.mark.parametrize("planar", [True, False])
 def test_inside_a_persons_collision_set_the_way_out_is_sideways_only_when_planar(small_config, vehicle,
                                                                                planar: bool) -> None:
@@ -80,16 +97,8 @@ def test_inside_a_persons_collision_set_the_way_out_is_sideways_only_when_planar
     ellipsoid's constraint gradient also points up (above the person's centre) or down (below it), so the
     slackened plan climbs or sinks; the cylinder's only points away, so both plans have the same height
     profile (only the dodge's own coupling remains)."""
-    cfg = _with(small_config, "obstacles", planar_collision=planar)
-    planner = Planner(cfg, vehicle, progress=False)
-    dz = {}
-    for z in (1.9, 0.9):
-        planner.reset()
-        x = model.hover_state((0.0, 0.0, z))
-        for _ in range(5):
-            plan = planner.solve(x, (0.0, 0.0, z), [person("p", 0.5, 0.0)])
-        assert plan.x_traj[-1, 6] < -0.1  # away from the person in every case
-        dz[z] = plan.x_traj[:, 8] - z
+    dz = _height_profiles(_with(small_config, "obstacles", planar_collision=planar), vehicle, person_x=0.5,
+                          heights=(1.9, 0.9), solves=5, pushed_m=0.1)
     if planar:
         np.testing.assert_allclose(dz[1.9], dz[0.9], atol=1e-3)
     else:
@@ -102,16 +111,8 @@ def test_a_persons_field_moves_the_plan_up_or_down_only_when_not_planar(small_co
     """Hovering at its goal 1.2 m beside a person, once high (1.8 m) and once low (1.0 m, the payload then
     hangs below the person's centre): eq 29's full gradient lifts the first plan and sinks the second; the
     planar field gives the same height profile at both (only the dodge's own coupling remains)."""
-    cfg = _with(small_config, "obstacles", planar_field=planar)
-    planner = Planner(cfg, vehicle, progress=False)
-    dz = {}
-    for z in (1.8, 1.0):
-        planner.reset()
-        x = model.hover_state((0.0, 0.0, z))
-        for _ in range(10):  # a few receding-horizon solves, so the RTI iterate settles
-            plan = planner.solve(x, (0.0, 0.0, z), [person("p", 1.2, 0.0)])
-        assert plan.x_traj[-1, 6] < -0.05  # pushed away from the person in every case
-        dz[z] = plan.x_traj[:, 8] - z
+    dz = _height_profiles(_with(small_config, "obstacles", planar_field=planar), vehicle, person_x=1.2,
+                          heights=(1.8, 1.0), solves=10, pushed_m=0.05)
     if planar:
         np.testing.assert_allclose(dz[1.8], dz[1.0], atol=1e-3)
     else:
