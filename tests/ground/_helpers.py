@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import zenoh
 
+from groundstation.ground import GroundStation
 from mavp.wire import (
     CommandRequest,
     GoalRequest,
@@ -79,3 +82,17 @@ class StandInOnboard:
         self._q.clear()
         self._state_pub.undeclare()
         self.vanish()
+
+
+@contextmanager
+def running(station: GroundStation) -> Iterator[GroundStation]:
+    """The station running in a thread for the with-block; stopped and joined after it."""
+    stop = threading.Event()
+    with station:
+        th = threading.Thread(target=station.run, kwargs={"stop": stop}, daemon=True)
+        th.start()
+        try:
+            yield station
+        finally:
+            stop.set()
+            th.join(timeout=5)

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -14,7 +11,7 @@ from groundstation.config import GroundConfig
 from groundstation.ground import GroundStation
 from mavp.wire import MocapPose, MocapSubscriber, ObstacleList, alive_key, decode, encode, key, sim_mocap_key
 
-from ._helpers import VEHICLE, StandInOnboard, wait_for
+from ._helpers import VEHICLE, StandInOnboard, running, wait_for
 
 CONFIG = GroundConfig.model_validate({
     "vehicle": VEHICLE, "log_path": None,
@@ -24,19 +21,6 @@ CONFIG = GroundConfig.model_validate({
     "obstacles": [{"name": "alice", "size_m": [0.4, 0.4, 1.7]}],
     "people_rate_hz": 5.0,
 })
-
-
-@contextmanager
-def running(station: GroundStation) -> Iterator[GroundStation]:
-    stop = threading.Event()
-    with station:
-        th = threading.Thread(target=station.run, kwargs={"stop": stop}, daemon=True)
-        th.start()
-        try:
-            yield station
-        finally:
-            stop.set()
-            th.join(timeout=5)
 
 
 def raw_frame(seq: int) -> list[MocapPose]:

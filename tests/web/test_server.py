@@ -10,8 +10,6 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +23,7 @@ from mavp.flightlog import FlightLog, read_records
 from mavp.schema import ConfigError, load_model
 from mavp.wire import MocapPose, PlanMsg, encode, key, sim_mocap_key
 from mavp.zenoh_config import free_tcp_port
-from tests.ground._helpers import VEHICLE, StandInOnboard, wait_for
+from tests.ground._helpers import VEHICLE, StandInOnboard, running, wait_for
 
 ALICE_SIZE_M = (0.4, 0.6, 1.7)
 
@@ -35,19 +33,6 @@ def config(port: int, **changes: Any) -> GroundConfig:
         "vehicle": VEHICLE, "log_path": None, "mocap": {"kind": "sim"}, "query_timeout_s": 1.0,
         "obstacles": [{"name": "alice", "size_m": list(ALICE_SIZE_M)}], "people_rate_hz": 20.0,
         "web": {"enabled": True, "port": port, "obstacle_buffer_m": 0.2}, **changes})
-
-
-@contextmanager
-def running(station: GroundStation) -> Iterator[GroundStation]:
-    stop = threading.Event()
-    with station:
-        th = threading.Thread(target=station.run, kwargs={"stop": stop}, daemon=True)
-        th.start()
-        try:
-            yield station
-        finally:
-            stop.set()
-            th.join(timeout=5)
 
 
 def request(port: int, method: str, path: str, body: Any = None, headers: dict[str, str] | None = None,
