@@ -14,6 +14,7 @@ Subcommands (each documents its options with ``--help``)::
     mavp excite      fly the identification excitation (square waves, climb pulses) in GUIDED
     mavp soak        a long lock-step flight among people: memory, deadlines, log, safety
     mavp bench ...   benchmarks that print figures (planner, estimator, stack)
+    mavp setup blasfeo   fetch the AVX2/FMA BLASFEO the QP solver uses when it can (./run does this once)
 """
 
 from __future__ import annotations
@@ -25,6 +26,30 @@ app = typer.Typer(help="MAVP: NMPC flight stack for a quadrotor with a swung pay
 bench_app = typer.Typer(help="Benchmarks that print figures (medians, p99) and can write --json.",
                         no_args_is_help=True)
 app.add_typer(bench_app, name="bench")
+setup_app = typer.Typer(help="One-time set-up steps (./run runs them).", no_args_is_help=True)
+app.add_typer(setup_app, name="setup")
+
+
+@setup_app.command("blasfeo")
+def setup_blasfeo(
+    check: bool = typer.Option(False, "--check", help="only report what HPIPM would use; download nothing"),
+) -> None:
+    """Fetch the AVX2/FMA build of BLASFEO (pinned, SHA-256 checked) into the cache; HPIPM then uses it
+    (planner solver.blasfeo: auto). Exit 1 when it cannot be had; the planner then uses the bundled one."""
+    from onboard.planner import blasfeo
+
+    if check:
+        path = blasfeo.available()
+        typer.echo(f"tuned BLASFEO ({blasfeo.TARGET}): {path}" if path else
+                   f"bundled BLASFEO (generic): cpu {'ok' if blasfeo.cpu_supported() else 'lacks AVX2/FMA'}, "
+                   f"{blasfeo.cache_path()} {'present' if blasfeo.cache_path().is_file() else 'missing'}")
+        return
+    try:
+        path = blasfeo.fetch()
+    except blasfeo.BlasfeoError as e:
+        typer.echo(f"tuned BLASFEO not set up: {e}", err=True)
+        raise typer.Exit(1) from e
+    typer.echo(f"tuned BLASFEO ({blasfeo.TARGET}): {path}")
 
 
 def _register() -> None:

@@ -11,6 +11,7 @@ obstacle slots as the scene has people (1 for head-on). Timings are wall clock, 
 JSON output (``--json FILE``), a stable interface (schema ``mavp.bench.planner/1``)::
 
     {"schema": "mavp.bench.planner/1", "method": str, "compile": bool, "plant": str, "runs": int,
+     "blasfeo": "tuned" | "bundled" | null,   # BLASFEO under HPIPM (onboard/planner/blasfeo.py); null: unused
      "cases": [{
         "scene": "head_on" | "random", "horizon": int, "obstacles": int, "runs": int,
         "startup_s": float,            # Planner construction, first in this process (may compile)
@@ -46,6 +47,7 @@ import typer
 
 from onboard.model import default_vehicle, payload_position, step
 from onboard.model.params import VehicleParams
+from onboard.planner import blasfeo
 from onboard.planner.config import PlannerConfig, load_planner_config
 from onboard.planner.metrics import GOAL_RADIUS_M, clearance_m, time_to_goal
 from onboard.planner.planner import Planner
@@ -252,8 +254,10 @@ def bench_planner(
                      ref_every, t_max_s)
         results.append(c)
         print(_row(c), flush=True)
+    used = blasfeo.active()
+    print(f"BLASFEO under HPIPM: {used or 'unused'}")
     report = {"schema": SCHEMA, "method": method, "compile": compile_, "plant": plant, "runs": runs,
-              "cases": results}
+              "blasfeo": used, "cases": results}
     if json_path is not None:
         json_path.write_text(json.dumps(report, indent=2, default=float))
         print(f"wrote {json_path}")

@@ -150,6 +150,10 @@ class Solver(StrictModel):
         default="hpipm", description="hpipm: HPIPM called directly (one workspace, masked one-sided rows, empty "
         "slots' rows dropped); casadi: casadi's conic('hpipm') interface (the cross-check)")
     qp_mode: Literal["speed_abs", "speed", "balance", "robust"] = "balance"
+    blasfeo: Literal["auto", "bundled", "tuned"] = Field(
+        default="auto", description="BLASFEO under HPIPM (onboard/planner/blasfeo.py): tuned = the AVX2/FMA "
+        "build fetched by `mavp setup blasfeo`; bundled = the casadi wheel's generic one; auto = tuned when "
+        "fetched and the CPU has AVX2/FMA. Per process; env MAVP_BLASFEO overrides")
     qp_retry_mode: Literal["speed_abs", "speed", "balance", "robust", "none"] = Field(
         default="robust", description="HPIPM mode of a second attempt when the first QP fails")
     step_fractions: tuple[float, ...] = Field(

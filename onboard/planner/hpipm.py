@@ -41,6 +41,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from onboard.planner.blasfeo import BlasfeoChoice, activate
 from onboard.planner.codegen import CompileError, build_shared
 
 MODES = {"speed_abs": 0, "speed": 1, "balance": 2, "robust": 3}
@@ -217,8 +218,10 @@ def _casadi_dir() -> Path:
     return Path(ca.__file__).resolve().parent
 
 
-def load_library(progress: bool = True) -> ctypes.CDLL:
-    """Build (once, cached) and load the shim, linked to the wheel's libhpipm and libblasfeo."""
+def load_library(progress: bool = True, blasfeo: BlasfeoChoice = "auto") -> ctypes.CDLL:
+    """Build (once, cached) and load the shim, linked to the wheel's libhpipm and libblasfeo (or, per
+    ``blasfeo``, a tuned BLASFEO preloaded in its place: :mod:`onboard.planner.blasfeo`)."""
+    activate(blasfeo)
     cdir = _casadi_dir()
     if not (cdir / "libhpipm.so").exists() or not (cdir / "include" / "hpipm_d_ocp_qp.h").exists():
         raise CompileError(f"no HPIPM library or headers in {cdir}; use solver.qp_backend casadi")
@@ -257,8 +260,9 @@ class StructuredQp:
 
     def __init__(self, N: int, nx: int, nu: int, ng_max: int, idxbx: Sequence[int] | np.ndarray, n_slack: int,
                  lg_mask: np.ndarray, ug_mask: np.ndarray, mode: str, mu0: float, iter_max: int,
-                 tol: float, progress: bool = True, itref_corr_max: int = -1, prebuild: bool = False) -> None:
-        self._lib = load_library(progress)
+                 tol: float, progress: bool = True, itref_corr_max: int = -1, prebuild: bool = False,
+                 blasfeo: BlasfeoChoice = "auto") -> None:
+        self._lib = load_library(progress, blasfeo)
         self.N, self.nx, self.nu, self.ng_max = N, nx, nu, ng_max
         self.idxbx = np.ascontiguousarray(idxbx, np.int32)
         self.n_slack = n_slack

@@ -44,6 +44,7 @@ from onboard.model.layout import NU, NX
 from onboard.model.params import N_PARAMS
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, RawOutcome
+from onboard.planner.blasfeo import activate
 from onboard.planner.codegen import NumpyCall, compile_functions
 from onboard.planner.hpipm import StructuredQp
 from onboard.planner.problem import FREE_STAGES, NS, SLOT_FIELDS, PlannerProblem
@@ -246,7 +247,8 @@ class RtiMethod:
             mode: StructuredQp(pr.N, NX, NV, pr.ng, self.idxbx, NS, lg_mask, ug_mask, mode, c.qp_mu0,
                                c.qp_max_iterations, c.qp_tolerance, progress,
                                itref_corr_max=-1 if mode != c.qp_mode or c.qp_refinement_steps is None
-                               else c.qp_refinement_steps, prebuild=screen and mode == c.qp_mode)
+                               else c.qp_refinement_steps, prebuild=screen and mode == c.qp_mode,
+                               blasfeo=c.blasfeo)
             for mode in dict.fromkeys([c.qp_mode, c.qp_retry_mode]) if mode != "none"}
         # row screening: +inf where a side is no constraint, so a row's margin is its kept sides' least
         self._lo_off = np.where(lg_mask > 0, 0.0, np.inf)
@@ -317,6 +319,7 @@ class RtiMethod:
 
     def _qp_solver(self, mode: str) -> ca.Function:
         c, tol = self.cfg, self.cfg.qp_tolerance
+        activate(c.blasfeo)
         hp = {"mode": mode, "iter_max": c.qp_max_iterations, "mu0": c.qp_mu0, "warm_start": 0,
               "res_g_max": tol, "res_b_max": tol, "res_d_max": tol, "res_m_max": tol}
         return ca.conic(f"mavp_rti_qp_{mode}", "hpipm", self._qp_struct, {**self._qp_dims, "hpipm": hp})
