@@ -17,7 +17,10 @@ no size, SEED-NOTES), so a person standing on the floor has its centre at z = 0.
   normal distribution truncated to [``min_speed_m_s``, ``max_speed_m_s``] whose location is solved so the
   truncated mean is ``mean_speed_m_s`` (scale ``speed_std_m_s``). Redrawing on a clock, not per leg
   (slow legs would last longer and pull the average down), makes the time-averaged speed equal the
-  distribution's mean. It walks on the floor (centre at
+  distribution's mean. With ``relax_s`` > 0 (default 0.5 s) the walker has inertia: its pace relaxes to the
+  drawn speed with that time constant (the social-force model's, Helbing & Molnar 1995) and its direction
+  turns at most ``turn_rate_deg_s`` (120 deg/s), so turning back takes about 1.5 s, as a person's does,
+  instead of no time; the path curves, so a waypoint is taken within 0.15 m. It walks on the floor (centre at
   z = w/2) unless ``position_m`` gives a start (then its z is kept); without one it starts at a random
   point. Walkers do not avoid each other or the vehicle.
 
@@ -94,6 +97,11 @@ class ObstacleSpec(StrictModel):
     min_speed_m_s: float = Field(default=0.1, ge=0, description="random_walk: slowest walk [m/s]")
     speed_std_m_s: float = Field(default=0.3, gt=0, description="random_walk: scale of the speed law")
     speed_hold_s: float = Field(default=2.0, gt=0, description="random_walk: speed redrawn every [s]")
+    relax_s: float = Field(default=0.5, ge=0, description="random_walk: the walker's velocity relaxes to the "
+                           "walk's (heading x speed) with this time constant, as in the social-force model "
+                           "(Helbing & Molnar 1995: 0.5 s); 0: turns and speed changes take no time")
+    turn_rate_deg_s: float = Field(default=120.0, gt=0, description="random_walk with relax_s > 0: the "
+                                   "fastest turn of the walking direction [deg/s]")
 
     @model_validator(mode="after")
     def _consistent(self) -> ObstacleSpec:
@@ -320,6 +328,9 @@ class World:
                 m.vel = d / n * speeds[m.leg]
 
     def _step_walk(self, m: _Mover, t0: float, dt: float) -> None:
+        if m.spec.relax_s > 0:
+            self._step_walk_relaxed(m, t0, dt)
+            return
         t, t_end = t0, t0 + dt
         while t < t_end - 1e-12:
             assert m.target is not None
@@ -337,3 +348,44 @@ class World:
         lo, hi = self._footprint_box(m.spec)
         m.pos[:2] = np.clip(m.pos[:2], lo[:2], hi[:2])  # guards round-off only
         m.vel = self._heading(m) * m.speed
+
+    WALK_SUBSTEP_S = 0.01
+    ARRIVE_M = 0.15
+
+    def _step_walk_relaxed(self, m: _Mover, t0: float, dt: float) -> None:
+        """The walk with inertia: the walking direction turns towards the target at most ``turn_rate_deg_s``,
+        the pace relaxes to the drawn speed with time constant ``relax_s``. A target within ARRIVE_M counts
+        as reached; one inside the turning circle, behind, is given up for a new one (a person re-plans
+        rather than circling)."""
+        s = m.spec
+        w_max = np.radians(s.turn_rate_deg_s)
+        lo, hi = self._footprint_box(s)
+        n = max(1, int(np.ceil(dt / self.WALK_SUBSTEP_S - 1e-9)))
+        h = dt / n
+        k = 1.0 - np.exp(-h / s.relax_s)
+        pace = float(np.linalg.norm(m.vel[:2]))
+        psi = float(np.arctan2(m.vel[1], m.vel[0])) if pace > 1e-9 else None
+        t = t0
+        for _ in range(n):
+            assert m.target is not None
+            d = (m.target - m.pos)[:2]
+            dist = float(np.linalg.norm(d))
+            if psi is None:
+                psi = float(np.arctan2(d[1], d[0]))
+            err = float(np.angle(np.exp(1j * (np.arctan2(d[1], d[0]) - psi))))
+            r_turn = pace / w_max if w_max > 0 else 0.0
+            if dist < self.ARRIVE_M or (abs(err) > np.pi / 2 and dist < 2.0 * r_turn):
+                m.target = self._random_target(m)
+                continue
+            psi += float(np.clip(err, -w_max * h, w_max * h))
+            pace += (m.speed - pace) * k
+            m.pos = m.pos.copy()
+            m.pos[:2] += pace * h * np.array([np.cos(psi), np.sin(psi)])
+            m.pos[:2] = np.clip(m.pos[:2], lo[:2], hi[:2])  # a curve may graze a wall: it stops there
+            t += h
+            if t >= m.next_speed_change_s - 1e-12:
+                m.speed = self._random_speed(m)
+                m.next_speed_change_s = t + s.speed_hold_s
+        m.vel = np.zeros(3)
+        if psi is not None:
+            m.vel[:2] = pace * np.array([np.cos(psi), np.sin(psi)])

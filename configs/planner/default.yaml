@@ -37,6 +37,9 @@ obstacles:
   planar_field: true        # ours: an obstacle spanning the room's height (a person) repels horizontally only;
                             # eq 29's vertical gradient drove plans onto the ceiling / the payload onto the floor
   reflect_at_walls: true    # ours: predictions reflect at the walls (people stay in the room); false: thesis
+  moving_growth_m_s: 0.6    # ours: a moving person's S_o widens 0.6 m per second of prediction (stage 0 unchanged):
+  moving_growth_cap_m: 0.3  # ... up to 0.3 m; people turn and speed up where constant velocity says not
+  moving_speed_m_s: 0.05    # ... "moving": faster than this
 steering:
   enabled: false            # used only in V-A1; n_d = 8 there
   directions: 8
@@ -48,7 +51,13 @@ deadlock:                   # ours: break a symmetric stall (an obstacle exactly
   progress_m: 0.1           # ... the plan ends < this much closer to the goal than it starts ...
   goal_distance_m: 0.4      # ... the goal is farther than this ...
   cycles: 6                 # ... for this many periods: then one warm start tilting sideways
-  tilt_deg: 4.0             # (away from the obstacle's centre, else the roomier side, else left)
+  tilt_deg: 4.0             # (towards the nearer free gap: onboard/planner/stall.py)
+  min_gap_m: 0.1            # the narrowest clear stretch that counts as a gap
+  detour_s: 3.0             # then steer for that gap's middle (not the goal) for up to 3 s ...
+  detour_reach_m: 0.2       # ... or until this close to it (0 s: the sideways warm start alone)
+  detour_field_scale: 0.1   # w_pf x this during a detour (eq 37 unchanged): the field's basin held the plan back
+  detour_stage_weight: 0.5  # weights.navigation_stage during a detour: with eq 28 terminal only, the plan put off leaving
+  detour_static_speed_m_s: 0.05 # detours only round a blocker slower than this (not round a person)
 solver:
   method: rti               # Gauss-Newton RTI on a structured QP (HPIPM); "ipopt" is the reference
   max_iterations: 1         # SQP iterations per control period (1: real-time iteration)

@@ -99,6 +99,12 @@ class Obstacles(StrictModel):
     reflect_at_walls: bool = Field(
         default=True, description="ours: predict obstacles at constant velocity reflected at the workspace "
         "walls (their footprint stays inside), as people in a room turn back; false: straight on (thesis)")
+    moving_growth_m_s: float = Field(
+        default=0.6, ge=0, description="ours: a moving obstacle's S_o (and the cable's) widens horizontally by "
+        "this much per second of prediction, k dt ahead: a person may turn or speed up where constant velocity "
+        "says not (soak: 7 of 8 contacts followed a turn 0.35-0.8 s earlier); stage 0 is unchanged; 0: off")
+    moving_growth_cap_m: float = Field(default=0.3, ge=0, description="the widening's largest value")
+    moving_speed_m_s: float = Field(default=0.05, ge=0, description="an obstacle faster than this is moving")
 
 
 class Steering(StrictModel):
@@ -115,8 +121,9 @@ class Deadlock(StrictModel):
     exactly on the line to the goal is a saddle of eq 26-29: the potential field has no lateral gradient
     there, so a local method (RTI warm-started from its own shifted plan) halts in front of it for as long as
     the symmetry lasts (for ever on an exact model). After ``cycles`` stalled periods the next warm start is
-    replaced by a rollout that tilts sideways (the side away from the obstacle's centre, else the roomier
-    side, else left: deterministic); from there the Gauss-Newton model sees a lateral gradient and commits."""
+    replaced by a rollout that tilts sideways (towards the nearer free gap across the blocking obstacle,
+    :mod:`onboard.planner.stall`; equal gaps: away from its centre, else the roomier side, else left:
+    deterministic); from there the Gauss-Newton model sees a lateral gradient and commits."""
 
     enabled: bool = True
     speed_m_s: float = Field(default=0.2, gt=0, description="stalled: horizontal speed below this")
@@ -125,6 +132,19 @@ class Deadlock(StrictModel):
     goal_distance_m: float = Field(default=0.4, gt=0, description="and the goal is farther than this")
     cycles: int = Field(default=6, ge=1, description="stalled periods in a row before the biased guess")
     tilt_deg: float = Field(default=4.0, gt=0, description="sideways tilt of the biased guess")
+    min_gap_m: float = Field(default=0.1, gt=0, description="ours: the narrowest clear stretch (outside every "
+                             "S_o, inside the walls less the quadrotor's radius) that counts as a gap when the "
+                             "breaker picks its side")
+    detour_s: float = Field(default=3.0, ge=0, description="ours: after a stall, steer for the gap's middle "
+                            "instead of the goal for up to this long (0: only the sideways warm start)")
+    detour_reach_m: float = Field(default=0.2, gt=0, description="a detour ends this close (horizontally) to "
+                                  "its gap point")
+    detour_field_scale: float = Field(default=0.1, ge=0, le=1, description="ours: w_pf is scaled by this "
+                                      "during a detour (the collision constraints, eq 37, are unchanged)")
+    detour_stage_weight: float = Field(default=0.5, ge=0, description="ours: weights.navigation_stage during "
+                                       "a detour (with eq 28 terminal only the plan put off leaving)")
+    detour_static_speed_m_s: float = Field(default=0.05, gt=0, description="ours: detours only round a blocker "
+                                           "slower than this (a static obstacle, not a person)")
     symmetric_offset_m: float = Field(
         default=0.02, ge=0, description="ours: do not wait for the stall when it is certain: an obstacle ahead "
         "whose centre lies within this distance of the line to the goal, and a fresh plan that deviates less than "

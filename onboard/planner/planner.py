@@ -24,8 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from onboard.model.geometry import ellipsoid_axes_from_cuboid
 from onboard.model.layout import NU, NX, POS, VEL
 from onboard.model.params import VehicleParams
+from onboard.planner import stall
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
 from onboard.planner.codegen import NumpyCall
@@ -89,6 +91,8 @@ class Planner:
         self._start: np.ndarray | None = None
         self._seed: Iterate | None = None
         self._stalled = 0
+        # a live detour: (gap point, where it began, cycles left, the goal it serves, its blocker's name)
+        self._detour: tuple[np.ndarray, np.ndarray, int, np.ndarray, str] | None = None
         self._tilt_to_accel = self._input_map()
 
     def _input_map(self) -> np.ndarray:
@@ -118,6 +122,7 @@ class Planner:
         self._prev, self._prev_U, self._failures, self._goal, self._start = None, None, 0, None, None
         self._seed = None
         self._stalled = 0
+        self._detour = None
 
     @property
     def consecutive_failures(self) -> int:
@@ -149,6 +154,12 @@ class Planner:
                 self._start = x0[POS].copy()
             start = self._start
         self._goal = goal
+        real_goal, own_weights = goal, weights
+        goal, start = self._nav_goal(x0, goal, start, obstacles)
+        if self._detour is not None:  # through a chosen gap: the field's basin is what held the plan back
+            w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
+            weights = {**(weights or {}), "potential_field": w_pf * self.config.deadlock.detour_field_scale,
+                       "navigation_stage": self.config.deadlock.detour_stage_weight}
         try:
             sp = pr.parameters(x0, goal, start, obstacles, weights, disturbance_n)
         except ValueError as exc:
@@ -156,8 +167,24 @@ class Planner:
         budget = t_budget_s if t_budget_s is not None else self.config.solver.time_budget_s
         guess = self._guess(x0)
         biased = self._stalled >= self.config.deadlock.cycles and self.config.deadlock.enabled
+        detour_note = ""
         if biased:
-            guess = self._stall_guess(x0, goal, obstacles, sp, guess)
+            if self._detour is not None:  # stalled on the way to a gap: plan afresh for the real goal
+                self._detour = None
+                goal, start = real_goal, self._start if self._start is not None else start
+                sp = pr.parameters(x0, goal, start, obstacles, own_weights, disturbance_n)
+            gap, kept = self._gap(x0, goal, obstacles, sp.used)
+            side, point, dc = gap.side, gap.point, self.config.deadlock
+            # a detour only round something that stands still: a person moves on, and the detour's weaker
+            # field is no place near one
+            blocker = kept[gap.blocker] if gap.blocker is not None else None
+            static = blocker is not None and float(np.linalg.norm(blocker.vel_enu_m_s)) < dc.detour_static_speed_m_s
+            if point is not None and blocker is not None and dc.detour_s > 0 and static:
+                point[2] = float(np.clip(goal[2], point[2] - 0.5, point[2] + 0.5))
+                self._detour = (point, x0[POS].copy(), round(dc.detour_s / self.config.dt_s), real_goal.copy(),
+                                blocker.name)
+                detour_note = f", detour via ({point[0]:.2f}, {point[1]:.2f}, {point[2]:.2f})"
+            guess = self._stall_guess(x0, side, guess)
             self._stalled = 0
         try:
             raw = self.method.solve(x0, sp.P, guess, budget)
@@ -166,7 +193,8 @@ class Planner:
                              message=f"{self.method.name} raised: {exc}")
         if biased:
             raw = RawOutcome(iterate=raw.iterate, ok=raw.ok, converged=raw.converged, out_of_time=raw.out_of_time,
-                             iterations=raw.iterations, message=f"{raw.message}, stall: sideways guess")
+                             iterations=raw.iterations,
+                             message=f"{raw.message}, stall: sideways guess{detour_note}")
         self._biased_now = biased  # the deadlock breaker's plan is worse on purpose: not damped (_damp)
         res = self._result(x0, sp, raw, guess, budget, t0)
         if self._symmetric_block(x0, goal, obstacles, sp, res):
@@ -215,35 +243,61 @@ class Planner:
 
     def stall_side(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate],
                    used: Sequence[str]) -> np.ndarray:
-        """Unit horizontal direction (2,) of the sideways guess: normal to the line to the goal, on the side
-        away from the nearest used obstacle's centre; with that centre on the line (|offset| < 1 cm) the
-        side with more room to the walls; a tie: left of the goal direction."""
-        p = x0[POS][:2]
-        e = np.asarray(goal, float)[:2] - p
-        e = e / max(float(np.linalg.norm(e)), 1e-9)
-        n = np.array([-e[1], e[0]])  # left
-        near = [o for o in obstacles if o.name in used]
-        if near:
-            c = min(near, key=lambda o: float(np.linalg.norm(o.center_enu_m[:2] - p))).center_enu_m[:2]
-            off = float(n @ (c - p))
-            if abs(off) >= 1e-2:
-                return -np.sign(off) * n
-        ws = self.config.workspace
+        """Unit horizontal direction (2,) of the sideways guess: normal to the line to the goal, towards the
+        nearer free gap across the blocking obstacle (:mod:`onboard.planner.stall`); equal gaps: away from
+        its centre, then the side with more room to the walls, then left of the goal direction."""
+        return self._gap(x0, goal, obstacles, used)[0].side
+
+    def _gap(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate],
+             used: Sequence[str]) -> tuple[stall.Gap, list[ObstacleEstimate]]:
+        """:func:`onboard.planner.stall.stall_side` on the used obstacles' S_o, and those obstacles (the
+        gap's ``blocker`` indexes them)."""
+        p = x0[POS]
+        ws, oc = self.config.workspace, self.config.obstacles
         lo, hi = np.array(ws.min_enu_m[:2]), np.array(ws.max_enu_m[:2])
 
         def room(d: np.ndarray) -> float:  # distance from p to the wall along d
             with np.errstate(divide="ignore", invalid="ignore"):
-                t = np.where(d > 1e-9, (hi - p) / d, np.where(d < -1e-9, (lo - p) / d, np.inf))
+                t = np.where(d > 1e-9, (hi - p[:2]) / d, np.where(d < -1e-9, (lo - p[:2]) / d, np.inf))
             return float(np.min(t))
 
-        return -n if room(-n) > room(n) + 1e-2 else n
+        centers, axes, kept = [], [], []
+        for o in obstacles:
+            if o.name not in used:
+                continue
+            kept.append(o)
+            ax = ellipsoid_axes_from_cuboid(o.size_m, oc.buffer_m)
+            if self.problem.blocks_height(float(o.center_enu_m[2]), float(ax[2])):
+                ax = np.array([ax[0], ax[1], np.inf])
+            centers.append(np.asarray(o.center_enu_m, float))
+            axes.append(ax)
+        gap = stall.stall_side(p, goal, centers, axes, np.array(ws.min_enu_m), np.array(ws.max_enu_m),
+                               self.vehicle.quad_radius_m, self.config.deadlock.min_gap_m, room)
+        return gap, kept
 
-    def _stall_guess(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate],
-                     sp: StageParameters, guess: Iterate) -> Iterate:
+    def _nav_goal(self, x0: np.ndarray, goal: np.ndarray, start: np.ndarray,
+                  obstacles: Sequence[ObstacleEstimate]) -> tuple[np.ndarray, np.ndarray]:
+        """The goal and p_start the cost steers for this cycle: a live detour's gap point (and the position
+        where it began), else the goal. A detour ends within ``detour_reach_m`` of its point (horizontally),
+        after ``detour_s``, when the goal changes, or when its blocker moves (or is no longer seen)."""
+        d = self._detour
+        if d is None:
+            return goal, start
+        point, began, cycles_left, for_goal, blocker = d
+        dc = self.config.deadlock
+        still = any(o.name == blocker and float(np.linalg.norm(o.vel_enu_m_s)) < dc.detour_static_speed_m_s
+                    for o in obstacles)
+        if cycles_left <= 0 or float(np.linalg.norm(x0[POS][:2] - point[:2])) < dc.detour_reach_m or \
+                not np.array_equal(for_goal, goal) or not still:
+            self._detour = None
+            return goal, start
+        self._detour = (point, began, cycles_left - 1, for_goal, blocker)
+        return point, began
+
+    def _stall_guess(self, x0: np.ndarray, side: np.ndarray, guess: Iterate) -> Iterate:
         """The warm start replaced by a rollout of the guess's inputs plus a sideways tilt (deadlock.tilt_deg
-        along :meth:`stall_side`) over the first half of the horizon."""
+        along ``side``, from :meth:`stall_side`) over the first half of the horizon."""
         pr = self.problem
-        side = self.stall_side(x0, goal, obstacles, sp.used)
         tilt = np.linalg.solve(self._tilt_to_accel, side)
         tilt *= np.radians(self.config.deadlock.tilt_deg) / max(float(np.max(np.abs(tilt))), 1e-12)
         U = np.array(guess.U, float)

@@ -154,3 +154,23 @@ def test_the_wall_field_holds_a_plan_off_a_side_wall_only_when_on(small_config, 
         end_y[w] = float(x[7])
     assert abs(end_y[0.0] - 1.4) < 0.05
     assert end_y[2.0] < 1.4 - 0.05
+
+
+def test_a_walking_persons_collision_set_widens_along_the_horizon_a_standing_ones_does_not(small_config,
+                                                                                           vehicle) -> None:
+    # soak: 7 of 8 contacts followed a walker's turn that constant-velocity prediction could not foresee
+    pr = PlannerProblem(small_config, vehicle)
+    oc, x0 = small_config.obstacles, model.hover_state((-1.5, 0.0, 1.0))
+    walking, standing = person("a", 0.0, 1.0, vx=0.8), person("b", 0.0, -1.0)
+    sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walking, standing])
+    t = np.arange(pr.N + 1) * small_config.dt_s
+    base = ellipsoid_axes_from_cuboid(walking.size_m, oc.buffer_m)
+    cable = ellipsoid_axes_from_cuboid(walking.size_m, oc.cable_buffer_m)
+    grow = np.minimum(oc.moving_growth_m_s * t, oc.moving_growth_cap_m)
+    a, b = pr.layout.slot(0), pr.layout.slot(1)  # slots in name order
+    for i in range(2):  # horizontal semi-axes of S_o and of the cable's S_o
+        np.testing.assert_allclose(sp.P[a + 3 + i], base[i] + grow)
+        np.testing.assert_allclose(sp.P[a + 6 + i], cable[i] + grow)
+        np.testing.assert_allclose(sp.P[b + 3 + i], base[i])
+    assert sp.P[a + 3, 0] == base[0]                                    # stage 0: the measured state's check
+    assert sp.P[a + 3, -1] == pytest.approx(base[0] + oc.moving_growth_cap_m)  # capped (0.9 s x 0.6 > 0.3)

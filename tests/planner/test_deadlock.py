@@ -68,3 +68,62 @@ def test_a_certain_stall_is_broken_at_once_not_after_the_slow_down(small_config,
     at_once, waited = first_sideways_s(0.02), first_sideways_s(0.0)
     assert at_once < 0.6
     assert waited > at_once + 0.5
+
+
+def _slalom() -> list[ObstacleEstimate]:
+    from mavp.sim.scenario import load_scenario
+
+    return [ObstacleEstimate(o.name, np.array(o.position_m), np.zeros(3), np.array(o.size_m))
+            for o in load_scenario("slalom_task").obstacles]
+
+
+def test_the_side_is_the_one_with_the_gap_not_the_one_away_from_the_nearest_centre(small_config, vehicle) -> None:
+    # past the slalom's first gate, in the corner by the second gate's panel (configs/scenarios/slalom_task.yaml):
+    # the nearest centre (the first pole, behind) lies on the gap's side, so "away from it" meant the panel's
+    # corner for good; the gap across the blocker (the panel, whose S_o reaches y = +0.07 m) is the other way
+    cfg = small_config.replace(obstacles={**small_config.obstacles.model_dump(), "slots": 6})
+    planner, obs = Planner(cfg, vehicle, progress=False), _slalom()
+    x = model.hover_state((-1.11, -1.24, 1.0))
+    gap, _ = planner._gap(x, np.array([2.5, 0.0, 1.0]), obs, [o.name for o in obs])
+    assert gap.side[1] > 0.9
+    assert gap.blocker is not None and obs[gap.blocker].name == "wall2"
+    assert gap.point is not None and gap.point[1] > 0.07
+    for o in obs:  # the gap point is clear of every S_o (beta_o = 0.2 m; the poles span the room's height)
+        ax = np.sqrt(3) / 2 * o.size_m + cfg.obstacles.buffer_m
+        assert np.sum(((gap.point[:2] - o.center_enu_m[:2]) / ax[:2]) ** 2) > 1.0
+
+
+@pytest.mark.parametrize("detour_s", [3.0, 0.0])
+def test_the_slalom_is_flown_only_with_detours_through_the_gaps(small_config, vehicle, detour_s: float) -> None:
+    cfg = small_config.replace(obstacles={**small_config.obstacles.model_dump(), "slots": 6},
+                               deadlock={**small_config.deadlock.model_dump(), "detour_s": detour_s})
+    planner, obs, goal = Planner(cfg, vehicle, progress=False), _slalom(), np.array([2.5, 0.0, 1.0])
+    x = model.hover_state((-2.5, 0.0, 1.0))
+    detours, reached = 0, False
+    for _ in range(round(30.0 / cfg.dt_s)):
+        plan = planner.solve(x, goal, obs)
+        detours += "detour via" in plan.message
+        assert plan.max_slack < 1e-3  # the weaker field of a detour keeps the hard clearance (eq 37)
+        x = model.step(x, plan.u0.as_array(), cfg.dt_s, "rk4", vehicle)
+        if np.linalg.norm(x[6:9] - goal) < 0.1:
+            reached = True
+            break
+    if detour_s > 0:
+        assert reached and detours >= 2
+    else:
+        assert not reached and detours == 0
+
+
+@pytest.mark.parametrize("speed", [0.0, 0.3])
+def test_a_detour_goes_round_what_stands_still_never_round_a_walking_person(small_config, vehicle,
+                                                                          speed: float) -> None:
+    # the breaker fires (forced here: the stall count at its threshold) in front of a person just off the line
+    person = ObstacleEstimate("person", np.array([0.0, 0.1, 0.9]), np.array([speed, 0.0, 0.0]),
+                              np.array([0.5, 0.5, 1.8]))
+    planner = Planner(small_config, vehicle, progress=False)
+    x = model.hover_state((-1.5, 0.0, 1.0))
+    planner.solve(x, GOAL, [person])
+    planner._stalled = small_config.deadlock.cycles
+    message = planner.solve(x, GOAL, [person]).message
+    assert "stall: sideways guess" in message
+    assert ("detour via" in message) == (speed == 0.0)

@@ -19,9 +19,10 @@ def _with(cfg: PlannerConfig, **solver: object) -> PlannerConfig:
 def test_the_direct_hpipm_qp_and_casadis_conic_interface_take_the_same_step(small_config, vehicle) -> None:
     # one person in two slots: the direct QP drops the empty slot's rows, casadi's keeps them (a_j = 0); every
     # other row is kept here (no row screening), as in casadi's: screening has its own tests below
-    direct = Planner(_with(small_config, qp_backend="hpipm", qp_mode="robust", qp_tolerance=1e-9,
+    # both QPs solved to 1e-11: at 1e-9 the walking person's widening S_o leaves 1e-5 of solver tolerance in u
+    direct = Planner(_with(small_config, qp_backend="hpipm", qp_mode="robust", qp_tolerance=1e-11,
                            qp_row_screen=None), vehicle)
-    conic = Planner(_with(small_config, qp_backend="casadi", qp_mode="robust", qp_tolerance=1e-9), vehicle)
+    conic = Planner(_with(small_config, qp_backend="casadi", qp_mode="robust", qp_tolerance=1e-11), vehicle)
     x = hover_state((-1.5, 0.1, 1.1), swing_rad=(0.08, -0.05))
     people = [person("p", 0.3, 0.0, vx=-0.5)]
     for _ in range(3):  # a few receding steps, so the warm start is a shifted plan, not zeros

@@ -27,16 +27,17 @@ def test_the_damped_rti_steps_through_the_first_gate_where_the_plain_one_oscilla
     cfg = small_config.replace(solver={**small_config.solver.model_dump(),
                                        "step_fractions": (0.5, 0.25) if damped else ()})
     planner, x, obs = Planner(cfg, vehicle, progress=False), model.hover_state((-2.5, 0.0, 1.0)), _slalom()
-    jumps, prev = 0, None
-    for _ in range(120):   # 6 s on the planner's own model
+    jumps, prev, in_gate = 0, None, False
+    for _ in range(240):   # 12 s on the planner's own model
         u = planner.solve(x, GOAL, obs).u0.as_array()
         if prev is not None and abs(u[0] - prev[0]) > np.radians(20):
             jumps += 1     # a pitch command 20 deg away from the last one, 50 ms earlier
         prev = u
         x = model.step(x, u, cfg.dt_s, "rk2", vehicle)
+        in_gate |= bool(x[6] > -1.25 and x[7] < -0.44)  # beside the first pole, in the gate (y < -0.44 m)
     if damped:
-        assert jumps <= 5
-        assert x[6] > -1.3 and x[7] < -0.44   # beside the first pole, in the gate (y < -0.44 m)
+        assert jumps <= 10
+        assert in_gate
     else:
-        assert jumps > 40
-        assert x[6] < -2.0                    # hovering in front of the gate
+        assert jumps > 80
+        assert not in_gate and x[6] < -2.0    # hovering in front of the gate

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from pydantic import ValidationError
@@ -127,3 +129,23 @@ def test_bad_obstacle_specs_are_refused_with_a_reason():
     with pytest.raises(Exception, match="did you mean 'velocity_m_s'"):
         load_model(WorldSpec, {"obstacles": [{"name": "m", "kind": "constant_velocity",
                                               "position_m": [0, 0, 0], "velocty_m_s": [1, 0, 0]}]})
+
+
+@pytest.mark.parametrize("relax_s", [0.5, 0.0])
+def test_walkers_turn_and_change_pace_like_people_not_in_no_time(relax_s: float) -> None:
+    specs = [ObstacleSpec(name=f"person{i}", kind="random_walk", relax_s=relax_s) for i in range(4)]
+    frames = run(World(specs, Workspace(), seed=3), 120.0)
+    turn, accel = [], []
+    for prev, f in itertools.pairwise(frames):
+        for o, p in zip(f, prev, strict=True):
+            v0, v1 = p.vel_enu_m_s[:2], o.vel_enu_m_s[:2]
+            if min(np.linalg.norm(v0), np.linalg.norm(v1)) > 0.05:
+                dpsi = np.angle(complex(*v1) / complex(*v0))
+                turn.append(abs(np.degrees(dpsi)) / 0.05)
+            accel.append(abs(np.linalg.norm(v1) - np.linalg.norm(v0)) / 0.05)
+    if relax_s > 0:
+        assert max(turn) <= 120.0 + 1e-6       # deg/s (turn_rate_deg_s)
+        assert max(accel) <= 1.1 / 0.5 + 1e-6  # the largest speed jump (1.2 - 0.1 m/s) over tau = 0.5 s
+    else:
+        assert max(turn) > 1000.0              # a waypoint reached: the new heading at once
+        assert max(accel) > 10.0
