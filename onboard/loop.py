@@ -41,7 +41,7 @@ from onboard.model.geometry import ellipsoid_axes_from_cuboid, quadric
 from onboard.model.params import load_vehicle
 from onboard.planner.config import load_planner_config
 from onboard.planner.planner import Planner
-from onboard.planner.types import ObstacleEstimate, PlanResult, Setpoint
+from onboard.planner.types import OBSTACLE_KINDS, ObstacleEstimate, PlanResult, Setpoint
 from onboard.safety.fsm import Command, Decision, FlightState, FlightStateMachine, Inputs, Request, SetpointSource
 from onboard.scene import SceneLogger, log_event
 
@@ -295,7 +295,8 @@ class Onboard:
             o = info.get(tr.name)
             size = o.size_m if o is not None else DEFAULT_PERSON_SIZE_M
             vel = np.zeros(3) if (o is not None and o.kind == "static") else tr.vel_enu_m_s
-            out.append(ObstacleEstimate(tr.name, tr.center_enu_m, vel, np.asarray(size, float)))
+            kind = o.kind if o is not None and o.kind in OBSTACLE_KINDS else "person"
+            out.append(ObstacleEstimate(tr.name, tr.center_enu_m, vel, np.asarray(size, float), kind))
         return out
 
     def _take_operator_input(self) -> Command | None:

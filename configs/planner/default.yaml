@@ -37,8 +37,8 @@ obstacles:
   planar_field: true        # ours: an obstacle spanning the room's height (a person) repels horizontally only;
                             # eq 29's vertical gradient drove plans onto the ceiling / the payload onto the floor
   reflect_at_walls: true    # ours: predictions reflect at the walls (people stay in the room); false: thesis
-  moving_growth_m_s: 0.6    # ours: a moving person's S_o widens 0.6 m per second of prediction (stage 0 unchanged):
-  moving_growth_cap_m: 0.3  # ... up to 0.3 m; people turn and speed up where constant velocity says not
+  moving_growth_m_s: 0.0    # ours, off: a moving person's S_o widening per second of prediction (e.g. 0.6; stage 0
+  moving_growth_cap_m: 0.3  # unchanged) up to this; at 0.6/0.3 no fewer soak contacts, a bench collision IPOPT avoids
   moving_speed_m_s: 0.05    # ... "moving": faster than this
 steering:
   enabled: false            # used only in V-A1; n_d = 8 there
@@ -57,7 +57,9 @@ deadlock:                   # ours: break a symmetric stall (an obstacle exactly
   detour_reach_m: 0.2       # ... or until this close to it (0 s: the sideways warm start alone)
   detour_field_scale: 0.1   # w_pf x this during a detour (eq 37 unchanged): the field's basin held the plan back
   detour_stage_weight: 0.5  # weights.navigation_stage during a detour: with eq 28 terminal only, the plan put off leaving
-  detour_static_speed_m_s: 0.05 # detours only round a blocker slower than this (not round a person)
+  detour_static_speed_m_s: 0.05 # detours only round static structure (kind static) slower than this, never a person
+  detour_ahead_m: 1.5       # detour at once when the line to the goal enters a static S_o this close (0: after a stall)
+  detour_ahead_veer_m: 0.05 # ... unless the last plan already veers this far to the gap's side
 solver:
   method: rti               # Gauss-Newton RTI on a structured QP (HPIPM); "ipopt" is the reference
   max_iterations: 1         # SQP iterations per control period (1: real-time iteration)

@@ -100,9 +100,11 @@ class Obstacles(StrictModel):
         default=True, description="ours: predict obstacles at constant velocity reflected at the workspace "
         "walls (their footprint stays inside), as people in a room turn back; false: straight on (thesis)")
     moving_growth_m_s: float = Field(
-        default=0.6, ge=0, description="ours: a moving obstacle's S_o (and the cable's) widens horizontally by "
-        "this much per second of prediction, k dt ahead: a person may turn or speed up where constant velocity "
-        "says not (soak: 7 of 8 contacts followed a turn 0.35-0.8 s earlier); stage 0 is unchanged; 0: off")
+        default=0.0, ge=0, description="ours, off by default: a moving obstacle's S_o (and the cable's) widens "
+        "horizontally by this much per second of prediction, k dt ahead, as a person may turn or speed up where "
+        "constant velocity says not; stage 0 is unchanged. Measured at 0.6 m/s, cap 0.3 m: the soak's contact "
+        "rate was unchanged (0.41 against 0.43 per minute) and the RTI collided in a 4-mover bench scene where "
+        "IPOPT did not (cap 0.15 m: 8-mover time-to-goal 7.5 % behind IPOPT)")
     moving_growth_cap_m: float = Field(default=0.3, ge=0, description="the widening's largest value")
     moving_speed_m_s: float = Field(default=0.05, ge=0, description="an obstacle faster than this is moving")
 
@@ -143,8 +145,13 @@ class Deadlock(StrictModel):
                                       "during a detour (the collision constraints, eq 37, are unchanged)")
     detour_stage_weight: float = Field(default=0.5, ge=0, description="ours: weights.navigation_stage during "
                                        "a detour (with eq 28 terminal only the plan put off leaving)")
-    detour_static_speed_m_s: float = Field(default=0.05, gt=0, description="ours: detours only round a blocker "
-                                           "slower than this (a static obstacle, not a person)")
+    detour_ahead_m: float = Field(default=1.5, ge=0, description="ours: detour at once, before any stall, when "
+                                  "the line to the goal enters a static obstacle's S_o within this distance and "
+                                  "the gap's point is closer to the goal (0: only after a stall)")
+    detour_ahead_veer_m: float = Field(default=0.05, ge=0, description="no detour ahead when the last plan's "
+                                       "end is already this far to the gap's side of the line to the goal")
+    detour_static_speed_m_s: float = Field(default=0.05, gt=0, description="ours: detours only round static "
+                                           "structure (kind static) slower than this, never round a person")
     symmetric_offset_m: float = Field(
         default=0.02, ge=0, description="ours: do not wait for the stall when it is certain: an obstacle ahead "
         "whose centre lies within this distance of the line to the goal, and a fresh plan that deviates less than "

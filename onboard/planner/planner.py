@@ -155,6 +155,7 @@ class Planner:
             start = self._start
         self._goal = goal
         real_goal, own_weights = goal, weights
+        ahead_note = self._detour_ahead(x0, goal, obstacles) if self._detour is None else ""
         goal, start = self._nav_goal(x0, goal, start, obstacles)
         if self._detour is not None:  # through a chosen gap: the field's basin is what held the plan back
             w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
@@ -174,27 +175,18 @@ class Planner:
                 goal, start = real_goal, self._start if self._start is not None else start
                 sp = pr.parameters(x0, goal, start, obstacles, own_weights, disturbance_n)
             gap, kept = self._gap(x0, goal, obstacles, sp.used)
-            side, point, dc = gap.side, gap.point, self.config.deadlock
-            # a detour only round something that stands still: a person moves on, and the detour's weaker
-            # field is no place near one
-            blocker = kept[gap.blocker] if gap.blocker is not None else None
-            static = blocker is not None and float(np.linalg.norm(blocker.vel_enu_m_s)) < dc.detour_static_speed_m_s
-            if point is not None and blocker is not None and dc.detour_s > 0 and static:
-                point[2] = float(np.clip(goal[2], point[2] - 0.5, point[2] + 0.5))
-                self._detour = (point, x0[POS].copy(), round(dc.detour_s / self.config.dt_s), real_goal.copy(),
-                                blocker.name)
-                detour_note = f", detour via ({point[0]:.2f}, {point[1]:.2f}, {point[2]:.2f})"
-            guess = self._stall_guess(x0, side, guess)
+            detour_note = self._start_detour(x0, real_goal, gap, kept)
+            guess = self._stall_guess(x0, gap.side, guess)
             self._stalled = 0
         try:
             raw = self.method.solve(x0, sp.P, guess, budget)
         except RuntimeError as exc:  # a solver plugin error: a failed solve, not a crash of the loop
             raw = RawOutcome(iterate=guess, ok=False, converged=False, out_of_time=False, iterations=0,
                              message=f"{self.method.name} raised: {exc}")
-        if biased:
+        if biased or ahead_note:
+            stall_note = f", stall: sideways guess{detour_note}" if biased else ""
             raw = RawOutcome(iterate=raw.iterate, ok=raw.ok, converged=raw.converged, out_of_time=raw.out_of_time,
-                             iterations=raw.iterations,
-                             message=f"{raw.message}, stall: sideways guess{detour_note}")
+                             iterations=raw.iterations, message=f"{raw.message}{ahead_note}{stall_note}")
         self._biased_now = biased  # the deadlock breaker's plan is worse on purpose: not damped (_damp)
         res = self._result(x0, sp, raw, guess, budget, t0)
         if self._symmetric_block(x0, goal, obstacles, sp, res):
@@ -275,6 +267,65 @@ class Planner:
                                self.vehicle.quad_radius_m, self.config.deadlock.min_gap_m, room)
         return gap, kept
 
+    def _static(self, o: ObstacleEstimate) -> bool:
+        return o.kind == "static" and \
+            float(np.linalg.norm(o.vel_enu_m_s)) < self.config.deadlock.detour_static_speed_m_s
+
+    def _start_detour(self, x0: np.ndarray, goal: np.ndarray, gap: stall.Gap,
+                      kept: Sequence[ObstacleEstimate]) -> str:
+        """Begin a detour through ``gap`` when it has a point and its blocker is static structure (kind
+        ``static``, standing still): never round a person, who moves on, and near whom the detour's weaker field
+        is no place; returns the note for the plan's message."""
+        dc = self.config.deadlock
+        blocker = kept[gap.blocker] if gap.blocker is not None else None
+        if gap.point is None or blocker is None or dc.detour_s <= 0 or not self._static(blocker):
+            return ""
+        point = gap.point.copy()
+        point[2] = float(np.clip(goal[2], point[2] - 0.5, point[2] + 0.5))
+        self._detour = (point, x0[POS].copy(), round(dc.detour_s / self.config.dt_s), goal.copy(), blocker.name)
+        return f", detour via ({point[0]:.2f}, {point[1]:.2f}, {point[2]:.2f})"
+
+    def _detour_ahead(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate]) -> str:
+        """Do not wait for the stall: when the line to the goal enters a static obstacle's S_o within
+        ``deadlock.detour_ahead_m``, detour through the nearer gap at once, provided its point is closer to
+        the goal than the vehicle is (a detour always makes progress) and the last plan does not already veer
+        to the gap's side (by more than ``detour_ahead_veer_m`` at its end)."""
+        dc = self.config.deadlock
+        if not dc.enabled or dc.detour_s <= 0 or dc.detour_ahead_m <= 0 or not obstacles:
+            return ""
+        p = x0[POS]
+        if not any(self._static(o) for o in obstacles):
+            return ""
+        kept, _ = self.problem.select(p, obstacles)
+        static = [o for o in kept if self._static(o)]
+        e = np.asarray(goal, float)[:2] - p[:2]
+        d0 = float(np.linalg.norm(e))
+        if not static or d0 <= dc.goal_distance_m:
+            return ""
+        reach = min(d0, dc.detour_ahead_m)
+        s = np.linspace(0.0, reach, max(2, int(reach / stall.SCAN_STEP_M) + 1))
+        seg = np.repeat(p[None, :], s.size, axis=0)
+        seg[:, :2] += s[:, None] * (e / d0)[None, :]
+        oc = self.config.obstacles
+        blocked = False
+        for o in static:
+            ax = ellipsoid_axes_from_cuboid(o.size_m, oc.buffer_m)
+            if self.problem.blocks_height(float(o.center_enu_m[2]), float(ax[2])):
+                ax = np.array([ax[0], ax[1], np.inf])
+            if bool(stall.inside(seg, np.asarray(o.center_enu_m, float), ax).any()):
+                blocked = True
+                break
+        if not blocked:
+            return ""
+        gap, used = self._gap(x0, goal, obstacles, [o.name for o in kept])
+        if gap.point is None or float(np.linalg.norm(gap.point[:2] - np.asarray(goal, float)[:2])) >= d0:
+            return ""
+        if self._prev is not None and \
+                float((self._prev.X[POS.start:POS.start + 2, -1] - p[:2]) @ gap.side) > dc.detour_ahead_veer_m:
+            return ""  # the plan already goes round on the gap's side: nothing to correct
+        note = self._start_detour(x0, goal, gap, used)
+        return note.replace("detour via", "detour ahead via")
+
     def _nav_goal(self, x0: np.ndarray, goal: np.ndarray, start: np.ndarray,
                   obstacles: Sequence[ObstacleEstimate]) -> tuple[np.ndarray, np.ndarray]:
         """The goal and p_start the cost steers for this cycle: a live detour's gap point (and the position
@@ -285,8 +336,7 @@ class Planner:
             return goal, start
         point, began, cycles_left, for_goal, blocker = d
         dc = self.config.deadlock
-        still = any(o.name == blocker and float(np.linalg.norm(o.vel_enu_m_s)) < dc.detour_static_speed_m_s
-                    for o in obstacles)
+        still = any(o.name == blocker and self._static(o) for o in obstacles)
         if cycles_left <= 0 or float(np.linalg.norm(x0[POS][:2] - point[:2])) < dc.detour_reach_m or \
                 not np.array_equal(for_goal, goal) or not still:
             self._detour = None

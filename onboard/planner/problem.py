@@ -322,6 +322,16 @@ class PlannerProblem:
     def _weights(self) -> dict[str, float]:
         return self.config.weights.model_dump()  # the config is frozen
 
+    def select(self, p_q: np.ndarray, obstacles: Sequence[ObstacleEstimate]
+               ) -> tuple[list[ObstacleEstimate], tuple[str, ...]]:
+        """The obstacles the slots take from quadrotor position p_q: those within the detection range
+        (III-C.5), the nearest ``slots`` of them in name order (a slot keeps its obstacle between solves),
+        and the names of the rest in range (dropped)."""
+        dist = [(float(np.linalg.norm(o.center_enu_m - p_q)), o) for o in obstacles]  # one norm each
+        in_range = sorted((t for t in dist if t[0] <= self.config.obstacles.detection_range_m), key=lambda t: t[0])
+        kept = sorted((o for _, o in in_range[:self.K]), key=lambda o: o.name)
+        return kept, tuple(o.name for _, o in in_range[self.K:])
+
     def parameters(self, x0: np.ndarray, goal_enu_m: Vec3, start_enu_m: Vec3,
                    obstacles: Sequence[ObstacleEstimate], weights: dict[str, float] | None = None,
                    disturbance_n: Sequence[float] | np.ndarray | None = None) -> StageParameters:
@@ -352,10 +362,7 @@ class PlannerProblem:
             lim = cfg.limits.disturbance_max_n
             P[L.disturbance] = np.clip(d, -lim, lim)[:, None]
         oc = cfg.obstacles
-        dist = [(float(np.linalg.norm(o.center_enu_m - p_q)), o) for o in obstacles]  # one norm each
-        in_range = sorted((t for t in dist if t[0] <= oc.detection_range_m), key=lambda t: t[0])
-        kept = sorted((o for _, o in in_range[:self.K]), key=lambda o: o.name)
-        dropped = tuple(o.name for _, o in in_range[self.K:])
+        kept, dropped = self.select(p_q, obstacles)
         t = np.arange(N + 1) * self.dt
         axes_e = []
         for j in range(self.K):

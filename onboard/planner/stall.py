@@ -41,7 +41,7 @@ class Gap:
     blocker: int | None
 
 
-def _inside(q: np.ndarray, c: np.ndarray, ax: np.ndarray) -> np.ndarray:
+def inside(q: np.ndarray, c: np.ndarray, ax: np.ndarray) -> np.ndarray:
     """Points q (n, 3) inside the axis-aligned ellipsoid (c, ax); ax[2] = inf: a vertical cylinder."""
     return np.sum(((q - c) / ax) ** 2, axis=-1) < 1.0
 
@@ -67,7 +67,7 @@ def stall_side(p: np.ndarray, goal: np.ndarray, centers: Sequence[np.ndarray], a
     s = np.linspace(0.0, d0, max(2, int(d0 / SCAN_STEP_M) + 1))
     seg = p[None, :] + np.c_[s[:, None] * e[None, :], np.zeros((s.size, 1))]
     first = [(float(s[np.argmax(hit)]), i) for i in range(len(C))
-             if (hit := _inside(seg, C[i], A[i])).any()]
+             if (hit := inside(seg, C[i], A[i])).any()]
     if first:
         blocker = min(first)[1]
     else:
@@ -92,7 +92,7 @@ def stall_side(p: np.ndarray, goal: np.ndarray, centers: Sequence[np.ndarray], a
         q[..., :2] += b[:, None, None] * side[None, None, :] + t[None, :, None] * e[None, None, :]
         free = np.all((q[..., :2] >= lo) & (q[..., :2] <= hi), axis=-1)
         for c, ax in zip(C, A, strict=True):
-            free &= ~_inside(q, c, ax)
+            free &= ~inside(q, c, ax)
         clear = free.all(axis=1)
         run = 0
         for k, f in enumerate(clear):

@@ -24,17 +24,23 @@ def _frozen_array(a: object, shape: tuple[int, ...] | None = None, what: str = "
     return arr
 
 
+OBSTACLE_KINDS = ("person", "static", "moving")
+
+
 @dataclass(frozen=True)
 class ObstacleEstimate:
     """An obstacle (a person, a box) as the estimator sees it: a cuboid moving at constant velocity.
 
     ``size_m`` is the cuboid's full extent (u, v, w) along ENU x, y, z; ``center_enu_m`` its centre.
+    ``kind`` (the ground station's, ``mavp.wire``): ``person`` (the default, the cautious guess), ``static``
+    (structure) or ``moving`` (a thing that moves); the planner detours round ``static`` obstacles only.
     """
 
     name: str
     center_enu_m: np.ndarray
     vel_enu_m_s: np.ndarray
     size_m: np.ndarray
+    kind: str = "person"
 
     def __post_init__(self) -> None:
         for attr in ("center_enu_m", "vel_enu_m_s", "size_m"):
@@ -44,6 +50,8 @@ class ObstacleEstimate:
             object.__setattr__(self, attr, arr)
         if np.any(self.size_m <= 0):
             raise ValueError(f"obstacle {self.name!r}: size_m must be positive, got {self.size_m}")
+        if self.kind not in OBSTACLE_KINDS:
+            raise ValueError(f"obstacle {self.name!r}: kind {self.kind!r} is not one of {OBSTACLE_KINDS}")
 
 
 @dataclass(frozen=True)

@@ -159,11 +159,12 @@ def test_the_wall_field_holds_a_plan_off_a_side_wall_only_when_on(small_config, 
 def test_a_walking_persons_collision_set_widens_along_the_horizon_a_standing_ones_does_not(small_config,
                                                                                            vehicle) -> None:
     # soak: 7 of 8 contacts followed a walker's turn that constant-velocity prediction could not foresee
-    pr = PlannerProblem(small_config, vehicle)
-    oc, x0 = small_config.obstacles, model.hover_state((-1.5, 0.0, 1.0))
+    cfg = _with(small_config, "obstacles", moving_growth_m_s=0.6, moving_growth_cap_m=0.3)  # off by default
+    pr = PlannerProblem(cfg, vehicle)
+    oc, x0 = cfg.obstacles, model.hover_state((-1.5, 0.0, 1.0))
     walking, standing = person("a", 0.0, 1.0, vx=0.8), person("b", 0.0, -1.0)
     sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walking, standing])
-    t = np.arange(pr.N + 1) * small_config.dt_s
+    t = np.arange(pr.N + 1) * cfg.dt_s
     base = ellipsoid_axes_from_cuboid(walking.size_m, oc.buffer_m)
     cable = ellipsoid_axes_from_cuboid(walking.size_m, oc.cable_buffer_m)
     grow = np.minimum(oc.moving_growth_m_s * t, oc.moving_growth_cap_m)

@@ -73,7 +73,7 @@ def test_a_certain_stall_is_broken_at_once_not_after_the_slow_down(small_config,
 def _slalom() -> list[ObstacleEstimate]:
     from mavp.sim.scenario import load_scenario
 
-    return [ObstacleEstimate(o.name, np.array(o.position_m), np.zeros(3), np.array(o.size_m))
+    return [ObstacleEstimate(o.name, np.array(o.position_m), np.zeros(3), np.array(o.size_m), "static")
             for o in load_scenario("slalom_task").obstacles]
 
 
@@ -93,37 +93,51 @@ def test_the_side_is_the_one_with_the_gap_not_the_one_away_from_the_nearest_cent
         assert np.sum(((gap.point[:2] - o.center_enu_m[:2]) / ax[:2]) ** 2) > 1.0
 
 
-@pytest.mark.parametrize("detour_s", [3.0, 0.0])
-def test_the_slalom_is_flown_only_with_detours_through_the_gaps(small_config, vehicle, detour_s: float) -> None:
-    cfg = small_config.replace(obstacles={**small_config.obstacles.model_dump(), "slots": 6},
-                               deadlock={**small_config.deadlock.model_dump(), "detour_s": detour_s})
+def _fly_slalom(cfg: PlannerConfig, vehicle: model.VehicleParams) -> tuple[float | None, int, int]:
+    """30 s on the model: (time to the goal or None, detours after a stall, detours ahead)."""
     planner, obs, goal = Planner(cfg, vehicle, progress=False), _slalom(), np.array([2.5, 0.0, 1.0])
     x = model.hover_state((-2.5, 0.0, 1.0))
-    detours, reached = 0, False
-    for _ in range(round(30.0 / cfg.dt_s)):
+    after, ahead = 0, 0
+    for k in range(round(30.0 / cfg.dt_s)):
         plan = planner.solve(x, goal, obs)
-        detours += "detour via" in plan.message
-        assert plan.max_slack < 1e-3  # the weaker field of a detour keeps the hard clearance (eq 37)
+        after += "stall: sideways guess, detour via" in plan.message
+        ahead += "detour ahead via" in plan.message
+        # the weaker field of a detour: the state stays (to 1 % of the quadric, ~1 mm) outside every S_o, whose
+        # buffer beta_o = 0.2 m is itself a margin beyond the bodies' radii
+        assert float(np.max(plan.slack_traj[0])) < 1e-2
         x = model.step(x, plan.u0.as_array(), cfg.dt_s, "rk4", vehicle)
         if np.linalg.norm(x[6:9] - goal) < 0.1:
-            reached = True
-            break
-    if detour_s > 0:
-        assert reached and detours >= 2
-    else:
-        assert not reached and detours == 0
+            return (k + 1) * cfg.dt_s, after, ahead
+    return None, after, ahead
 
 
-@pytest.mark.parametrize("speed", [0.0, 0.3])
-def test_a_detour_goes_round_what_stands_still_never_round_a_walking_person(small_config, vehicle,
-                                                                          speed: float) -> None:
-    # the breaker fires (forced here: the stall count at its threshold) in front of a person just off the line
-    person = ObstacleEstimate("person", np.array([0.0, 0.1, 0.9]), np.array([speed, 0.0, 0.0]),
-                              np.array([0.5, 0.5, 1.8]))
-    planner = Planner(small_config, vehicle, progress=False)
+def test_the_slalom_is_flown_only_with_detours_through_the_gaps_and_faster_taken_ahead(small_config,
+                                                                                      vehicle) -> None:
+    def cfg(**deadlock: float) -> PlannerConfig:
+        return small_config.replace(obstacles={**small_config.obstacles.model_dump(), "slots": 6},
+                                    deadlock={**small_config.deadlock.model_dump(), **deadlock})
+
+    t_none, after, ahead = _fly_slalom(cfg(detour_s=0.0), vehicle)
+    assert t_none is None and after == ahead == 0           # the potential field's basins hold it
+    t_after, after, ahead = _fly_slalom(cfg(detour_ahead_m=0.0), vehicle)
+    assert t_after is not None and after >= 2 and ahead == 0  # each gate: stall, then the detour
+    t_ahead, _, ahead = _fly_slalom(cfg(), vehicle)
+    assert t_ahead is not None and ahead >= 2
+    assert t_ahead < t_after - 2.0                          # no waiting for the stalls
+
+
+@pytest.mark.parametrize(("kind", "speed"), [("static", 0.0), ("person", 0.0), ("person", 0.3)])
+def test_a_detour_goes_round_static_structure_never_round_a_person(small_config, vehicle, kind: str,
+                                                                  speed: float) -> None:
+    # the breaker fires (forced here: the stall count at its threshold) in front of a box / a person just off
+    # the line; only the box gets a detour (its weaker field is no place near a person, standing or walking)
+    ob = ObstacleEstimate("ob", np.array([0.0, 0.1, 0.9]), np.array([speed, 0.0, 0.0]), np.array([0.5, 0.5, 1.8]),
+                          kind)
+    cfg = small_config.replace(deadlock={**small_config.deadlock.model_dump(), "detour_ahead_m": 0.0})
+    planner = Planner(cfg, vehicle, progress=False)
     x = model.hover_state((-1.5, 0.0, 1.0))
-    planner.solve(x, GOAL, [person])
-    planner._stalled = small_config.deadlock.cycles
-    message = planner.solve(x, GOAL, [person]).message
+    planner.solve(x, GOAL, [ob])
+    planner._stalled = cfg.deadlock.cycles
+    message = planner.solve(x, GOAL, [ob]).message
     assert "stall: sideways guess" in message
-    assert ("detour via" in message) == (speed == 0.0)
+    assert ("detour via" in message) == (kind == "static")

@@ -17,27 +17,28 @@ GOAL = (2.5, 0.0, 1.0)
 
 
 def _slalom() -> list[ObstacleEstimate]:
-    return [ObstacleEstimate(o.name, np.array(o.position_m), np.zeros(3), np.array(o.size_m))
+    return [ObstacleEstimate(o.name, np.array(o.position_m), np.zeros(3), np.array(o.size_m), "static")
             for o in load_scenario("slalom_task").obstacles]
 
 
 @pytest.mark.parametrize("damped", [True, False])
-def test_the_damped_rti_steps_through_the_first_gate_where_the_plain_one_oscillates(small_config, vehicle,
-                                                                                   damped: bool) -> None:
+def test_the_damped_rti_does_not_oscillate_in_front_of_the_first_gate_where_the_plain_one_does(
+        small_config, vehicle, damped: bool) -> None:
+    # the damping alone: without the deadlock breaker's detours (tests/planner/test_deadlock.py has those, and
+    # with them the slalom is flown), so both sit in the potential field's basin in front of the first gate
     cfg = small_config.replace(solver={**small_config.solver.model_dump(),
-                                       "step_fractions": (0.5, 0.25) if damped else ()})
+                                       "step_fractions": (0.5, 0.25) if damped else ()},
+                               deadlock={**small_config.deadlock.model_dump(), "detour_s": 0.0})
     planner, x, obs = Planner(cfg, vehicle, progress=False), model.hover_state((-2.5, 0.0, 1.0)), _slalom()
-    jumps, prev, in_gate = 0, None, False
+    jumps, prev = 0, None
     for _ in range(240):   # 12 s on the planner's own model
         u = planner.solve(x, GOAL, obs).u0.as_array()
         if prev is not None and abs(u[0] - prev[0]) > np.radians(20):
             jumps += 1     # a pitch command 20 deg away from the last one, 50 ms earlier
         prev = u
         x = model.step(x, u, cfg.dt_s, "rk2", vehicle)
-        in_gate |= bool(x[6] > -1.25 and x[7] < -0.44)  # beside the first pole, in the gate (y < -0.44 m)
+    assert x[6] < -2.0     # in front of the gate
     if damped:
         assert jumps <= 10
-        assert in_gate
     else:
-        assert jumps > 80
-        assert not in_gate and x[6] < -2.0    # hovering in front of the gate
+        assert jumps > 80  # a period-2 oscillation: full-scale pitch flips every other cycle
