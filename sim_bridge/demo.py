@@ -202,8 +202,11 @@ def _fly(client: MavClient, lockstep: bool, hover_s: float, alt_m: float) -> dic
     if client.land() != 0:
         raise RuntimeError("the bridge refused to land")
     deadline = sim_t() + 30.0
+    # in real time, poll often: the disarm's time is read off the telemetry clock when it is seen, so a
+    # coarse poll (0.5 s of wall time is 2 s of simulated time at 4x speed) made the landing time jitter
+    poll_s = 0.5 if lockstep else 0.05
     while sim_t() < deadline:
-        advance(0.5)
+        advance(poll_s)
         if not MavClient.is_armed(client.heartbeat_now()):
             break
     t["t_disarmed_s"] = sim_t()
