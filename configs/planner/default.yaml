@@ -10,7 +10,7 @@ weights:                    # Table III
   swing: 0.001              # w_swing (eq 33); 1.0 is the "minimal swing" baseline of Table IV
   steering: 0.05            # w_steer (eq 31), used only when steering.enabled
   slack: 1.0e4              # Table III (Table 10-1 says 1e5; SEED-NOTES erratum 6)
-  wall_field: 0.0           # ours: field on the side walls (workspace.wall_field_m), e.g. 0.5; 0 = off (thesis)
+  wall_field: 0.0           # ours: side-wall field while a person is about, e.g. 0.5 in a crowd (soak); 0 = off
   navigation_stage: 0.0     # eq 28 as a stage cost too: off in the thesis' NMPC (pre-generated baseline uses it)
 limits:
   tilt_max_deg: 15.0        # |pitch|, |roll| commands (Table II); 20 for the window pass (VI-A)

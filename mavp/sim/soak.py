@@ -6,7 +6,8 @@ and another is drawn). The onboard process's resident memory is sampled througho
 no collision; memory flat (RSS growth < 5 % from the end of the warm-up to the end); deadline misses < 1 %
 of the control cycles; the log complete (readable to the end, no gap longer than two control periods).
 
-``--json FILE`` keys (stable): ``duration_s``, ``people``, ``goals_sent``, ``goals_accepted``, ``collisions``,
+``--json FILE`` keys (stable): ``duration_s``, ``people``, ``wall_field`` (the ``--wall-field`` given, or null),
+``goals_sent``, ``goals_accepted``, ``collisions``,
 ``workspace_breaches``, ``min_clearance_m``, ``rss_mb`` {warm, end, growth_pct}, ``cycles``,
 ``deadline_misses``, ``deadline_miss_pct``, ``log`` {records, max_gap_s, complete}, ``verdicts`` {name: bool}.
 """
@@ -36,16 +37,21 @@ def _rss_mb(pid: int) -> float | None:
 
 
 def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period_s: float = 20.0,
-             seed: int = 0, warmup_s: float = 60.0, quiet: bool = False) -> dict[str, Any]:
+             seed: int = 0, warmup_s: float = 60.0, quiet: bool = False,
+             wall_field: float | None = None) -> dict[str, Any]:
     import zenoh
 
     from groundstation.client import GroundClient
     from mavp.sim.run import SimRun
     from mavp.sim.scenario import Scenario
     from mavp.zenoh_config import peer_config
+    from onboard.planner.config import load_planner_config
 
+    planner: dict[str, Any] = {}
+    if wall_field is not None:  # the planner's side-wall field (weights.wall_field), e.g. 0.5 in a crowd
+        planner["weights"] = {**load_planner_config().weights.model_dump(), "wall_field": wall_field}
     sc = Scenario.model_validate({
-        "name": "soak", "duration_s": duration_s, "seed": seed, "start_enu_m": [0.0, 0.0, 1.4],
+        "name": "soak", "planner": planner, "duration_s": duration_s, "seed": seed, "start_enu_m": [0.0, 0.0, 1.4],
         # people start at the room's edges, away from the take-off point in the middle, then walk at random
         "obstacles": [{"name": f"person{i + 1}", "kind": "random_walk",
                        "position_m": [(-2.4, 2.4)[i % 2], (-0.9, 0.9)[(i // 2) % 2], 0.9]} for i in range(people)],
@@ -106,7 +112,8 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
     misses = int(m["loop"].get("deadline_misses") or 0)
     period = 1.0 / sc.rate_hz
     result: dict[str, Any] = {
-        "duration_s": duration_s, "people": people, "goals_sent": sent, "goals_accepted": accepted,
+        "duration_s": duration_s, "people": people, "wall_field": wall_field,
+        "goals_sent": sent, "goals_accepted": accepted,
         "collisions": m["collisions"], "workspace_breaches": m["workspace_breaches"],
         "min_clearance_m": m["min_clearance_m"], "outcome": outcome,
         "rss_mb": {"warm": rss_warm, "end": rss_end, "growth_pct": growth, "samples": len(rss)},
@@ -133,9 +140,12 @@ def soak(
     goal_period: Annotated[float, typer.Option(help="a new goal every this many simulated seconds")] = 20.0,
     seed: Annotated[int, typer.Option()] = 0,
     json_path: Annotated[Path | None, typer.Option("--json", help="also write the figures here")] = None,
+    wall_field: Annotated[float | None, typer.Option(
+        help="planner weights.wall_field for this flight (default: the config's, 0); 0.5: 1 contact in 30 min "
+             "against 10")] = None,
 ) -> None:
     """Soak: a long lock-step flight among people with changing goals; checks memory, deadlines, log, safety."""
-    r = run_soak(out, duration, people, goal_period, seed)
+    r = run_soak(out, duration, people, goal_period, seed, wall_field=wall_field)
     print(json.dumps(jsonable({k: r[k] for k in ("duration_s", "goals_accepted", "collisions", "rss_mb",
                                                   "deadline_miss_pct", "log", "verdicts", "wall_time_s")}),
                      indent=1))

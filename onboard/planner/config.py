@@ -31,10 +31,11 @@ class Weights(StrictModel):
     slack: float = Field(default=1.0e4, gt=0, description="w_slack, linear (exact) penalty on slacks")
     wall_field: float = Field(
         default=0.0, ge=0, description="ours: a potential field like eq 29 on the walls: quadrotor and payload "
-        "closer than workspace.wall_field_m to a side wall pay w ((distance - margin) / margin)^2 per stage; it "
-        "keeps room to dodge (a 30-minute soak's contacts all came with the vehicle pinned to a wall or a "
-        "corner by walkers). 0: off (the thesis), the default: in a 3 m wide room it fights a person's field, "
-        "which spans the room (a pre-generated plan round a person slowed from < 4 s to > 5 s at 0.5)")
+        "closer than workspace.wall_field_m to a side wall pay w ((distance - margin) / margin)^2 per stage, "
+        "while a person (an obstacle not of kind static) is in the slots (with static structure only it is off: "
+        "the slalom's gates lie against the walls). It keeps room to dodge walkers, who pin the vehicle to walls "
+        "and corners: 30-minute soak, 1 contact at 0.5 against 10 at 0. 0: off (the thesis), the default: at 0.5 "
+        "a person met head-on in the 3 m wide room left the vehicle stuck by the wall")
     navigation_stage: float = Field(
         default=0.0, ge=0, description="eq 28 also as a stage cost (not the thesis' NMPC; 0 = off). The "
         "pre-generated baseline uses it so a long-horizon plan arrives early instead of at t = N dt")

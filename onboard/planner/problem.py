@@ -354,7 +354,6 @@ class PlannerProblem:
         P[L.nav_scale] = 1.0 / max(float(np.linalg.norm(goal - start)), cfg.nav_min_distance_m) ** 2
         P[L.w_nav], P[L.w_in], P[L.w_pf] = w["navigation"], w["inputs"], w["potential_field"]
         P[L.w_swing], P[L.w_slack], P[L.w_nav_stage] = w["swing"], w["slack"], w["navigation_stage"]
-        P[L.w_wall] = w["wall_field"]
         if disturbance_n is not None:
             d = np.asarray(disturbance_n, float).ravel()
             if d.size != 3 or not np.all(np.isfinite(d)):
@@ -363,6 +362,7 @@ class PlannerProblem:
             P[L.disturbance] = np.clip(d, -lim, lim)[:, None]
         oc = cfg.obstacles
         kept, dropped = self.select(p_q, obstacles)
+        P[L.w_wall] = w["wall_field"] if any(o.kind != "static" for o in kept) else 0.0  # people about only
         t = np.arange(N + 1) * self.dt
         axes_e = []
         for j in range(self.K):

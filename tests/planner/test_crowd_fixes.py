@@ -142,18 +142,23 @@ def test_a_fresh_plan_follows_from_a_state_where_the_old_planner_failed(small_co
     assert plan.status in (PlanStatus.ITERATE, PlanStatus.CONVERGED), plan.message
 
 
-def test_the_wall_field_holds_a_plan_off_a_side_wall_only_when_on(small_config, vehicle) -> None:
-    """A goal 0.1 m from the y = +1.5 wall: with the field (reach 0.4 m) the plan stops short of it."""
+def test_the_wall_field_holds_a_plan_off_a_side_wall_only_when_on_and_a_person_is_about(small_config,
+                                                                                       vehicle) -> None:
+    """A goal 0.1 m from the y = +1.5 wall: with the field (reach 0.4 m) and a person in range the plan stops
+    short of it; with the field but only static structure about, it does not (the slalom's gaps are there)."""
     goal = (0.0, 1.4, 1.2)
+    far_person = person("walker", -2.5, -1.2)
+    far_box = ObstacleEstimate("box", np.array([-2.5, -1.2, 0.5]), np.zeros(3), np.ones(3), "static")
     end_y = {}
-    for w in (0.0, 2.0):
+    for w, ob in ((0.0, far_person), (2.0, far_person), (2.0, far_box)):
         cfg = small_config.replace(weights={**small_config.weights.model_dump(), "wall_field": w})
         planner, x = Planner(cfg, vehicle, progress=False), model.hover_state((0.0, 0.6, 1.2))
         for _ in range(80):
-            x = model.step(x, planner.solve(x, goal).u0.as_array(), cfg.dt_s, "rk2", vehicle)
-        end_y[w] = float(x[7])
-    assert abs(end_y[0.0] - 1.4) < 0.05
-    assert end_y[2.0] < 1.4 - 0.05
+            x = model.step(x, planner.solve(x, goal, [ob]).u0.as_array(), cfg.dt_s, "rk2", vehicle)
+        end_y[(w, ob.kind)] = float(x[7])
+    assert abs(end_y[(0.0, "person")] - 1.4) < 0.05
+    assert end_y[(2.0, "person")] < 1.4 - 0.05
+    assert abs(end_y[(2.0, "static")] - 1.4) < 0.05
 
 
 def test_a_walking_persons_collision_set_widens_along_the_horizon_a_standing_ones_does_not(small_config,
