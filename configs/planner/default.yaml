@@ -58,7 +58,7 @@ deadlock:                   # ours: break a symmetric stall (an obstacle exactly
   detour_field_scale: 0.1   # w_pf x this during a detour (eq 37 unchanged): the field's basin held the plan back
   detour_stage_weight: 0.5  # weights.navigation_stage during a detour: with eq 28 terminal only, the plan put off leaving
   detour_static_speed_m_s: 0.05 # detours only round static structure (kind static) slower than this, never a person
-  detour_ahead_m: 1.5       # detour at once when the line to the goal enters a static S_o this close (0: after a stall)
+  detour_ahead_m: 1.5       # detour at once through a gate (one side closed) whose S_o the line to the goal enters this close
   detour_ahead_veer_m: 0.05 # ... unless the last plan already veers this far to the gap's side
 solver:
   method: rti               # Gauss-Newton RTI on a structured QP (HPIPM); "ipopt" is the reference

@@ -147,8 +147,9 @@ class Deadlock(StrictModel):
     detour_stage_weight: float = Field(default=0.5, ge=0, description="ours: weights.navigation_stage during "
                                        "a detour (with eq 28 terminal only the plan put off leaving)")
     detour_ahead_m: float = Field(default=1.5, ge=0, description="ours: detour at once, before any stall, when "
-                                  "the line to the goal enters a static obstacle's S_o within this distance and "
-                                  "the gap's point is closer to the goal (0: only after a stall)")
+                                  "the line to the goal enters a static obstacle's S_o within this distance, the "
+                                  "only way past is one side (a gate) and the gap's point is closer to the goal "
+                                  "(0: only after a stall)")
     detour_ahead_veer_m: float = Field(default=0.05, ge=0, description="no detour ahead when the last plan's "
                                        "end is already this far to the gap's side of the line to the goal")
     detour_static_speed_m_s: float = Field(default=0.05, gt=0, description="ours: detours only round static "

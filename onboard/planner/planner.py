@@ -287,9 +287,10 @@ class Planner:
 
     def _detour_ahead(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate]) -> str:
         """Do not wait for the stall: when the line to the goal enters a static obstacle's S_o within
-        ``deadlock.detour_ahead_m``, detour through the nearer gap at once, provided its point is closer to
-        the goal than the vehicle is (a detour always makes progress) and the last plan does not already veer
-        to the gap's side (by more than ``detour_ahead_veer_m`` at its end)."""
+        ``deadlock.detour_ahead_m`` and the only way past is one side (a gate: the other side has no gap), detour
+        through that gap at once, provided its point is closer to the goal than the vehicle is (a detour always
+        makes progress) and the last plan does not already veer to the gap's side (by more than
+        ``detour_ahead_veer_m`` at its end)."""
         dc = self.config.deadlock
         if not dc.enabled or dc.detour_s <= 0 or dc.detour_ahead_m <= 0 or not obstacles:
             return ""
@@ -318,8 +319,9 @@ class Planner:
         if not blocked:
             return ""
         gap, used = self._gap(x0, goal, obstacles, [o.name for o in kept])
-        if gap.point is None or float(np.linalg.norm(gap.point[:2] - np.asarray(goal, float)[:2])) >= d0:
-            return ""
+        if gap.point is None or not gap.one_way or \
+                float(np.linalg.norm(gap.point[:2] - np.asarray(goal, float)[:2])) >= d0:
+            return ""  # open on both sides (a pole): the plan may go round either way, no gate to aim for
         if self._prev is not None and \
                 float((self._prev.X[POS.start:POS.start + 2, -1] - p[:2]) @ gap.side) > dc.detour_ahead_veer_m:
             return ""  # the plan already goes round on the gap's side: nothing to correct

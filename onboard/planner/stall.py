@@ -34,11 +34,13 @@ SCAN_STEP_M = 0.05
 @dataclass(frozen=True)
 class Gap:
     """The breaker's choice: ``side`` (2,) unit, horizontal; ``point`` (3,) the middle of the gap's first
-    ``min_gap_m`` at p's height (None: none found, or a symmetric scene); ``blocker`` its obstacle's index."""
+    ``min_gap_m`` at p's height (None: none found, or a symmetric scene); ``blocker`` its obstacle's index;
+    ``one_way``: the other side has no gap (a gate)."""
 
     side: np.ndarray
     point: np.ndarray | None
     blocker: int | None
+    one_way: bool = False  # the other side has no gap at all (a gate: the only way past is this side)
 
 
 def inside(q: np.ndarray, c: np.ndarray, ax: np.ndarray) -> np.ndarray:
@@ -106,7 +108,7 @@ def stall_side(p: np.ndarray, goal: np.ndarray, centers: Sequence[np.ndarray], a
         side, offset = (n, g_left) if g_left < g_right else (-n, g_right)
         point = base.copy()
         point[:2] += (offset + 0.5 * min_gap_m) * side
-        return Gap(side, point, blocker)
+        return Gap(side, point, blocker, one_way=not np.isfinite(max(g_left, g_right)))
     off = float(n @ rel[blocker])
     if abs(off) >= 1e-2:
         return Gap(-np.sign(off) * n, None, blocker)

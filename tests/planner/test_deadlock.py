@@ -141,3 +141,19 @@ def test_a_detour_goes_round_static_structure_never_round_a_person(small_config,
     message = planner.solve(x, GOAL, [ob]).message
     assert "stall: sideways guess" in message
     assert ("detour via" in message) == (kind == "static")
+
+
+def test_no_detour_ahead_round_a_pole_open_on_both_sides(small_config, vehicle) -> None:
+    # slightly off the line to the goal (as wind leaves it): the pole can be passed either way, so the plain
+    # plan is kept (a detour to the nearer gap beside it took 5.1 s instead of 3.7 s in a wind)
+    pole = ObstacleEstimate("pole", np.array([0.0, 0.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static")
+    planner = Planner(small_config, vehicle, progress=False)
+    x = model.hover_state((-1.5, 0.05, 1.0))
+    gap, _ = planner._gap(x, GOAL, [pole], ["pole"])
+    assert gap.point is not None and not gap.one_way
+    messages = []
+    for _ in range(20):
+        plan = planner.solve(x, GOAL, [pole])
+        messages.append(plan.message)
+        x = model.step(x, plan.u0.as_array(), small_config.dt_s, "rk2", vehicle)
+    assert not any("detour ahead" in m for m in messages)
