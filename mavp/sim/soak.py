@@ -141,8 +141,8 @@ def soak(
     seed: Annotated[int, typer.Option()] = 0,
     json_path: Annotated[Path | None, typer.Option("--json", help="also write the figures here")] = None,
     wall_field: Annotated[float | None, typer.Option(
-        help="planner weights.wall_field for this flight (default: the config's, 0); 0.5: 1 contact in 30 min "
-             "against 10")] = None,
+        help="planner weights.wall_field for this flight (default: the config's, 0); measured at 0.5: seed 0 "
+             "had 1 contact in 30 min (10 at 0), seed 1 had 10")] = None,
 ) -> None:
     """Soak: a long lock-step flight among people with changing goals; checks memory, deadlines, log, safety."""
     r = run_soak(out, duration, people, goal_period, seed, wall_field=wall_field)

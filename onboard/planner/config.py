@@ -34,8 +34,8 @@ class Weights(StrictModel):
         "closer than workspace.wall_field_m to a side wall pay w ((distance - margin) / margin)^2 per stage, "
         "while a person (an obstacle not of kind static) is in the slots (with static structure only it is off: "
         "the slalom's gates lie against the walls). It keeps room to dodge walkers, who pin the vehicle to walls "
-        "and corners: 30-minute soak, 1 contact at 0.5 against 10 at 0. 0: off (the thesis), the default: at 0.5 "
-        "a person met head-on in the 3 m wide room left the vehicle stuck by the wall")
+        "and corners: 30-minute soaks at 0.5, seed 0: 1 contact (10 at 0), seed 1: 10. 0: off (the thesis), the "
+        "default: at 0.5 a person met head-on in the 3 m wide room left the vehicle stuck by the wall")
     navigation_stage: float = Field(
         default=0.0, ge=0, description="eq 28 also as a stage cost (not the thesis' NMPC; 0 = off). The "
         "pre-generated baseline uses it so a long-horizon plan arrives early instead of at t = N dt")
