@@ -245,7 +245,7 @@ class Planner:
         """:func:`onboard.planner.stall.stall_side` on the used obstacles' S_o, and those obstacles (the
         gap's ``blocker`` indexes them)."""
         p = x0[POS]
-        ws, oc = self.config.workspace, self.config.obstacles
+        ws = self.config.workspace
         lo, hi = np.array(ws.min_enu_m[:2]), np.array(ws.max_enu_m[:2])
 
         def room(d: np.ndarray) -> float:  # distance from p to the wall along d
@@ -253,19 +253,19 @@ class Planner:
                 t = np.where(d > 1e-9, (hi - p[:2]) / d, np.where(d < -1e-9, (lo - p[:2]) / d, np.inf))
             return float(np.min(t))
 
-        centers, axes, kept = [], [], []
-        for o in obstacles:
-            if o.name not in used:
-                continue
-            kept.append(o)
-            ax = ellipsoid_axes_from_cuboid(o.size_m, oc.buffer_m)
-            if self.problem.blocks_height(float(o.center_enu_m[2]), float(ax[2])):
-                ax = np.array([ax[0], ax[1], np.inf])
-            centers.append(np.asarray(o.center_enu_m, float))
-            axes.append(ax)
+        kept = [o for o in obstacles if o.name in used]
+        centers = [np.asarray(o.center_enu_m, float) for o in kept]
+        axes = [self._collision_axes(o) for o in kept]
         gap = stall.stall_side(p, goal, centers, axes, np.array(ws.min_enu_m), np.array(ws.max_enu_m),
                                self.vehicle.quad_radius_m, self.config.deadlock.min_gap_m, room)
         return gap, kept
+
+    def _collision_axes(self, o: ObstacleEstimate) -> np.ndarray:
+        """S_o's semi-axes (3,); the vertical one infinite for an obstacle spanning the room's height."""
+        ax = ellipsoid_axes_from_cuboid(o.size_m, self.config.obstacles.buffer_m)
+        if self.problem.blocks_height(float(o.center_enu_m[2]), float(ax[2])):
+            ax = np.array([ax[0], ax[1], np.inf])
+        return ax
 
     def _static(self, o: ObstacleEstimate) -> bool:
         return o.kind == "static" and \
@@ -307,16 +307,8 @@ class Planner:
         s = np.linspace(0.0, reach, max(2, int(reach / stall.SCAN_STEP_M) + 1))
         seg = np.repeat(p[None, :], s.size, axis=0)
         seg[:, :2] += s[:, None] * (e / d0)[None, :]
-        oc = self.config.obstacles
-        blocked = False
-        for o in static:
-            ax = ellipsoid_axes_from_cuboid(o.size_m, oc.buffer_m)
-            if self.problem.blocks_height(float(o.center_enu_m[2]), float(ax[2])):
-                ax = np.array([ax[0], ax[1], np.inf])
-            if bool(stall.inside(seg, np.asarray(o.center_enu_m, float), ax).any()):
-                blocked = True
-                break
-        if not blocked:
+        if not any(bool(stall.inside(seg, np.asarray(o.center_enu_m, float), self._collision_axes(o)).any())
+                   for o in static):
             return ""
         gap, used = self._gap(x0, goal, obstacles, [o.name for o in kept])
         if gap.point is None or not gap.one_way or \
