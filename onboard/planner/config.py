@@ -138,8 +138,9 @@ class Deadlock(StrictModel):
     min_gap_m: float = Field(default=0.1, gt=0, description="ours: the narrowest clear stretch (outside every "
                              "S_o, inside the walls less the quadrotor's radius) that counts as a gap when the "
                              "breaker picks its side")
-    detour_s: float = Field(default=3.0, ge=0, description="ours: after a stall, steer for the gap's middle "
-                            "instead of the goal for up to this long (0: only the sideways warm start)")
+    detour_s: float = Field(default=3.0, ge=0, description="ours: after a stall, or ahead of a gate "
+                            "(detour_ahead_m), steer for the gap's middle instead of the goal for up to this long "
+                            "(0: no detours, only the sideways warm start)")
     detour_reach_m: float = Field(default=0.2, gt=0, description="a detour ends this close (horizontally) to "
                                   "its gap point")
     detour_field_scale: float = Field(default=0.1, ge=0, le=1, description="ours: w_pf is scaled by this "
