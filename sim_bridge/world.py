@@ -97,9 +97,10 @@ class ObstacleSpec(StrictModel):
     min_speed_m_s: float = Field(default=0.1, ge=0, description="random_walk: slowest walk [m/s]")
     speed_std_m_s: float = Field(default=0.3, gt=0, description="random_walk: scale of the speed law")
     speed_hold_s: float = Field(default=2.0, gt=0, description="random_walk: speed redrawn every [s]")
-    relax_s: float = Field(default=0.5, ge=0, description="random_walk: the walker's velocity relaxes to the "
-                           "walk's (heading x speed) with this time constant, as in the social-force model "
-                           "(Helbing & Molnar 1995: 0.5 s); 0: turns and speed changes take no time")
+    relax_s: float = Field(default=0.5, ge=0, description="random_walk: the walker's pace relaxes to the drawn "
+                           "speed with this time constant, as in the social-force model (Helbing & Molnar 1995: "
+                           "0.5 s), and its heading turns at most turn_rate_deg_s; 0: turns and speed changes "
+                           "take no time")
     turn_rate_deg_s: float = Field(default=120.0, gt=0, description="random_walk with relax_s > 0: the "
                                    "fastest turn of the walking direction [deg/s]")
 

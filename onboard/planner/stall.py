@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from onboard.model.geometry import quadric
+
 SCAN_STEP_M = 0.05
 
 
@@ -44,8 +46,9 @@ class Gap:
 
 
 def inside(q: np.ndarray, c: np.ndarray, ax: np.ndarray) -> np.ndarray:
-    """Points q (n, 3) inside the axis-aligned ellipsoid (c, ax); ax[2] = inf: a vertical cylinder."""
-    return np.sum(((q - c) / ax) ** 2, axis=-1) < 1.0
+    """Points q (..., 3) inside the axis-aligned ellipsoid (c, ax), by the model's d_o (eq 16); ax[2] = inf:
+    a vertical cylinder."""
+    return np.asarray(quadric(q, c, ax)) < 0.0
 
 
 def stall_side(p: np.ndarray, goal: np.ndarray, centers: Sequence[np.ndarray], axes: Sequence[np.ndarray],
