@@ -7,6 +7,7 @@ no collision; memory flat (RSS growth < 5 % from the end of the warm-up to the e
 of the control cycles; the log complete (readable to the end, no gap longer than two control periods).
 
 ``--json FILE`` keys (stable): ``duration_s``, ``people``, ``wall_field`` (the ``--wall-field`` given, or null),
+``planner`` (the planner changes flown: ``--planner FILE``'s mapping with ``--wall-field`` merged in, {} for none),
 ``goals_sent``, ``goals_accepted``, ``collisions``,
 ``workspace_breaches``, ``min_clearance_m``, ``rss_mb`` {warm, end, growth_pct}, ``cycles``,
 ``deadline_misses``, ``deadline_miss_pct``, ``log`` {records, max_gap_s, complete}, ``verdicts`` {name: bool}.
@@ -38,7 +39,7 @@ def _rss_mb(pid: int) -> float | None:
 
 def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period_s: float = 20.0,
              seed: int = 0, warmup_s: float = 60.0, quiet: bool = False,
-             wall_field: float | None = None) -> dict[str, Any]:
+             wall_field: float | None = None, planner_changes: dict[str, Any] | None = None) -> dict[str, Any]:
     import zenoh
 
     from groundstation.client import GroundClient
@@ -47,9 +48,10 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
     from mavp.zenoh_config import peer_config
     from onboard.planner.config import load_planner_config
 
-    planner: dict[str, Any] = {}
+    planner: dict[str, Any] = {k: dict(v) if isinstance(v, dict) else v for k, v in (planner_changes or {}).items()}
     if wall_field is not None:  # the planner's side-wall field (weights.wall_field), e.g. 0.5 in a crowd
-        planner["weights"] = {**load_planner_config().weights.model_dump(), "wall_field": wall_field}
+        planner["weights"] = {**planner.get("weights", {}), "wall_field": wall_field}
+    load_planner_config().replace(**planner)  # a misspelt key fails here, before anything starts
     sc = Scenario.model_validate({
         "name": "soak", "planner": planner, "duration_s": duration_s, "seed": seed, "start_enu_m": [0.0, 0.0, 1.4],
         # people start at the room's edges, away from the take-off point in the middle, then walk at random
@@ -112,7 +114,7 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
     misses = int(m["loop"].get("deadline_misses") or 0)
     period = 1.0 / sc.rate_hz
     result: dict[str, Any] = {
-        "duration_s": duration_s, "people": people, "wall_field": wall_field,
+        "duration_s": duration_s, "people": people, "wall_field": wall_field, "planner": planner,
         "goals_sent": sent, "goals_accepted": accepted,
         "collisions": m["collisions"], "workspace_breaches": m["workspace_breaches"],
         "min_clearance_m": m["min_clearance_m"], "outcome": outcome,
@@ -143,9 +145,23 @@ def soak(
     wall_field: Annotated[float | None, typer.Option(
         help="planner weights.wall_field for this flight (default: the config's, 0); measured at 0.5: seed 0 "
              "had 1 contact in 30 min (10 at 0), seed 1 had 10")] = None,
+    planner_file: Annotated[Path | None, typer.Option(
+        "--planner", help="YAML mapping of planner config changes for this flight, as a scenario's planner: "
+                          "block (e.g. obstacles: {buffer_m: 0.35})")] = None,
 ) -> None:
     """Soak: a long lock-step flight among people with changing goals; checks memory, deadlines, log, safety."""
-    r = run_soak(out, duration, people, goal_period, seed, wall_field=wall_field)
+    changes: dict[str, Any] | None = None
+    if planner_file is not None:
+        import yaml
+
+        from mavp.schema import ConfigError
+        try:
+            changes = yaml.safe_load(planner_file.read_text()) or {}
+        except (OSError, yaml.YAMLError) as exc:
+            raise ConfigError(f"{planner_file}: {exc}") from exc
+        if not isinstance(changes, dict):
+            raise ConfigError(f"{planner_file}: expected a mapping of planner config fields")
+    r = run_soak(out, duration, people, goal_period, seed, wall_field=wall_field, planner_changes=changes)
     print(json.dumps(jsonable({k: r[k] for k in ("duration_s", "goals_accepted", "collisions", "rss_mb",
                                                   "deadline_miss_pct", "log", "verdicts", "wall_time_s")}),
                      indent=1))

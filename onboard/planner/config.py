@@ -230,10 +230,17 @@ class PlannerConfig(StrictModel):
     solver: Solver = Solver()
 
     def replace(self, **changes: object) -> PlannerConfig:
-        """A validated copy with top-level fields replaced (nested ones as dicts or models)."""
+        """A validated copy with top-level fields changed. A section given as a model replaces it whole; one
+        given as a dict changes only the keys it names (``replace(limits={"tilt_max_deg": 20})`` keeps the
+        other limits as they were), so a scenario's ``planner:`` block lists only what differs."""
         data = self.model_dump()
         for k, v in changes.items():
-            data[k] = v.model_dump() if isinstance(v, StrictModel) else v
+            if isinstance(v, StrictModel):
+                data[k] = v.model_dump()
+            elif isinstance(v, dict) and isinstance(data.get(k), dict):
+                data[k] = {**data[k], **v}
+            else:
+                data[k] = v
         return PlannerConfig.model_validate(data)
 
 

@@ -40,3 +40,13 @@ def test_an_inverted_workspace_is_refused(tmp_path) -> None:
     bad.write_text("workspace: {min_enu_m: [1, 0, 0], max_enu_m: [0, 1, 1]}\n")
     with pytest.raises(ConfigError, match="workspace min"):
         load_planner_config(bad)
+
+
+def test_replace_with_a_partial_section_changes_only_the_keys_it_names() -> None:
+    base = load_planner_config()
+    changed = base.replace(limits={"tilt_max_deg": 20.0}, horizon=14)
+    assert changed.limits.tilt_max_deg == 20.0 and changed.horizon == 14
+    assert changed.limits.climb_rate_max_m_s == base.limits.climb_rate_max_m_s
+    assert changed.limits.model_dump(exclude={"tilt_max_deg"}) == base.limits.model_dump(exclude={"tilt_max_deg"})
+    with pytest.raises(ValueError, match="tilt_max_dg"):
+        base.replace(limits={"tilt_max_dg": 20.0})
