@@ -342,17 +342,17 @@ class Onboard:
         link_lost = link_age > self.cfg.failsafe.link_lost_after_s
         has_goal = self.goal is not None and not (link_lost and goal_reached)
         ws = self.planner_config.workspace
-        inside = True
+        ws_lo, ws_hi = np.asarray(ws.min_enu_m, float), np.asarray(ws.max_enu_m, float)
+        outside = 0.0
         if est is not None:
-            m = self.cfg.failsafe.geofence_margin_m
-            inside = bool(np.all(est.pos_enu_m >= np.asarray(ws.min_enu_m) - m)
-                          and np.all(est.pos_enu_m <= np.asarray(ws.max_enu_m) + m))
+            outside = float(np.linalg.norm(np.maximum(ws_lo - est.pos_enu_m, 0.0)
+                                           + np.maximum(est.pos_enu_m - ws_hi, 0.0)))
         inputs = Inputs(
             t_s=now if now is not None else time.monotonic(), autopilot_mode=tel.mode, armed=tel.armed,
             landed=tel.landed, altitude_m=float(est.pos_enu_m[2]) if est is not None else None,
             mocap_age_s=self._mocap_age_s(now), planner_failures=self.planner.consecutive_failures,
             ground_link_age_s=link_age, goal_reached=goal_reached, has_goal=has_goal,
-            inside_geofence=inside, battery_low=0 <= tel.battery_remaining_pct < 15, command=cmd)
+            outside_workspace_m=outside, battery_low=0 <= tel.battery_remaining_pct < 15, command=cmd)
         prev_state = self.fsm.state
         decision = self.fsm.update(inputs)
         for e in decision.events:
@@ -360,6 +360,9 @@ class Onboard:
         if decision.state is FlightState.HOVER and prev_state is not FlightState.HOVER and est is not None:
             self.hold_point = self.goal.copy() if (self.goal is not None and goal_reached) \
                 else est.pos_enu_m.copy()
+        if decision.state is FlightState.RETURN and prev_state is not FlightState.RETURN and est is not None:
+            inset = np.minimum(self.cfg.failsafe.geofence_return_inset_m, (ws_hi - ws_lo) / 2)
+            self.hold_point = np.clip(est.pos_enu_m, ws_lo + inset, ws_hi - inset)
         if decision.state is FlightState.NMPC and link_lost and goal_reached:
             self.hold_point = self.goal
         self._request(decision.request)

@@ -155,7 +155,11 @@ class Bridge:
             self.log("fault: battery at 10 %")
         if self.mission_start_s is None and self._attitude_flight():
             self._start_mission()
-        p.step(u, dt)
+        push = np.zeros(6)
+        for t0, t1, fx, fy, fz in self.config.pushes:  # a fault: an external force on the quadrotor
+            if t0 <= p.t_s < t1:
+                push[:3] += (fx, fy, fz)
+        p.step(u, dt, disturbance=push if push.any() else None)
         if self.mission_start_s is not None or not self.config.world_starts_with_mission:
             self.world.step(dt)
         t = p.t_s

@@ -65,6 +65,9 @@ class BridgeConfig(StrictModel):
     zenoh_listen: tuple[str, ...] = ()
     battery_low_at_s: float | None = Field(
         default=None, ge=0, description="fault: SYS_STATUS reports 10 % battery from this simulated time on [s]")
+    pushes: tuple[tuple[float, float, float, float, float], ...] = Field(
+        default=(), description="fault: [start, end) windows of an external force on the quadrotor, "
+        "[s, s, N, N, N] (ENU)")
     mocap_topic: Literal["vehicle", "sim"] = Field(
         default="vehicle", description="publish mocap on mavp/<v>/mocap/<body> (as a mocap system feeding "
         "the onboard side directly) or on mavp/sim/<v>/mocap/<body> (for `mavp ground` to republish)")

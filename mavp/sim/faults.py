@@ -15,6 +15,7 @@ simulator's start; the take-off to the start point takes ~1–2 s) and, where it
 | ``ground_link_lost`` | ``mavp sim`` kills the ground process | — |
 | ``onboard_restart`` | ``mavp sim`` kills the onboard process, restarts it after ``duration_s`` | ``duration_s`` |
 | ``leave_guided`` | ``mavp sim`` switches the autopilot to LOITER, as a pilot's RC would | — |
+| ``push`` | the simulated plant (a force on the quadrotor: a gust, a hand) | ``duration_s``, ``force_n`` |
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from pydantic import Field, model_validator
 from mavp.schema import StrictModel
 
 FaultKind = Literal["mocap_dropout", "mocap_latency_spike", "track_lost", "mocap_nan", "low_battery",
-                    "planner_overrun", "ground_link_lost", "onboard_restart", "leave_guided"]
+                    "planner_overrun", "ground_link_lost", "onboard_restart", "leave_guided", "push"]
 PROCESS_FAULTS = ("ground_link_lost", "onboard_restart", "leave_guided")
 
 
@@ -38,12 +39,16 @@ class FaultSpec(StrictModel):
     body: str | None = Field(None, description="track_lost: the mocap body (a person's name)")
     extra_latency_s: float = Field(0.3, gt=0, description="mocap_latency_spike: added delivery delay [s]")
     extra_ms: float = Field(80.0, gt=0, description="planner_overrun: added time per planner step [ms]")
+    force_n: tuple[float, float, float] = Field((0.0, 0.0, 0.0), description="push: force on the quadrotor, "
+                                                "ENU [N] (each |component| <= 20)")
 
     @model_validator(mode="after")
     def _complete(self) -> FaultSpec:
         if self.kind == "track_lost" and not self.body:
             raise ValueError("a track_lost fault needs `body` (the person's mocap name)")
-        if self.kind in ("mocap_latency_spike", "planner_overrun", "track_lost", "onboard_restart") \
+        if any(not math.isfinite(v) or abs(v) > 20.0 for v in self.force_n):
+            raise ValueError(f"force_n components must be finite and within +-20 N, got {self.force_n}")
+        if self.kind in ("mocap_latency_spike", "planner_overrun", "track_lost", "onboard_restart", "push") \
                 and self.duration_s is None:
             raise ValueError(f"a {self.kind} fault needs duration_s")
         return self
@@ -67,6 +72,8 @@ def apply_to_configs(faults: tuple[FaultSpec, ...], bridge: dict[str, Any], onbo
             mocap["body_outages"] = [*mocap.get("body_outages", []), [f.body, f.at_s, end]]
         elif f.kind == "mocap_nan":
             mocap["nan_frames_s"] = [*mocap.get("nan_frames_s", []), f.at_s]
+        elif f.kind == "push":
+            bridge["pushes"] = [*bridge.get("pushes", []), [f.at_s, end, *f.force_n]]
         elif f.kind == "low_battery":
             bridge["battery_low_at_s"] = f.at_s
         elif f.kind == "planner_overrun":

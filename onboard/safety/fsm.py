@@ -14,7 +14,8 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 | mocap stale | > 1.0 s | LAND |
 | planner failing k times in a row | k = 5 | HOLD; still failing after 2 s -> LAND |
 | ground link lost | > 1.0 s | finish the current goal, then hover (``on_link_loss: hover``) or land (``land``) |
-| outside geofence | (workspace + margin) | LAND |
+| outside geofence | workspace + 0.3 m | RETURN: hover at the nearest point 0.3 m inside, then carry on |
+| outside geofence, far or long | workspace + 0.6 m, or RETURN for > 5 s | LAND |
 | autopilot leaves GUIDED/GUIDED_NOGPS | immediately | PILOT: stop the setpoint stream |
 | battery low | (reported by autopilot) | LAND |
 | restarted while airborne in GUIDED | at start | HOVER: hold position where it is |
@@ -38,6 +39,7 @@ class FlightState(StrEnum):
     HOVER = "hover"
     NMPC = "nmpc"
     HOLD = "hold"
+    RETURN = "return"      # outside the geofence: back to the nearest point inside, then HOVER
     LAND = "land"
     LANDED = "landed"
     PILOT = "pilot"
@@ -64,6 +66,7 @@ class Command(StrEnum):
     ARM = "arm"
     TAKEOFF = "takeoff"
     HOLD = "hold"
+    RETURN = "return"      # outside the geofence: back to the nearest point inside, then HOVER
     LAND = "land"
     RESUME = "resume"
 
@@ -75,7 +78,16 @@ class FailsafeConfig(StrictModel):
     planner_fail_land_after_s: float = Field(2.0, gt=0, description="time in planner-failure HOLD -> LAND [s]")
     link_lost_after_s: float = Field(1.0, gt=0, description="ground link silence that counts as lost [s]")
     on_link_loss: Literal["hover", "land"] = "hover"
-    geofence_margin_m: float = Field(0.3, ge=0, description="distance outside the workspace before LAND [m]")
+    geofence_margin_m: float = Field(0.3, ge=0, description="distance outside the workspace that breaches the "
+                                     "geofence [m]")
+    geofence_action: Literal["return", "land"] = Field(
+        "return", description="on a breach: return (fly back inside with the planner, avoiding everything, land "
+                              "if that fails) or land where it is")
+    geofence_land_margin_m: float = Field(0.6, ge=0, description="distance outside the workspace that lands at "
+                                          "once, whatever the action [m]")
+    geofence_return_s: float = Field(5.0, gt=0, description="RETURN longer than this without being back inside "
+                                     "the workspace -> LAND [s]")
+    geofence_return_inset_m: float = Field(0.3, ge=0, description="RETURN aims this far inside the workspace [m]")
     takeoff_altitude_m: float = Field(1.0, gt=0)
     takeoff_done_tolerance_m: float = Field(0.15, gt=0)
 
@@ -92,7 +104,7 @@ class Inputs:
     ground_link_age_s: float     # inf if never seen
     goal_reached: bool
     has_goal: bool
-    inside_geofence: bool = True
+    outside_workspace_m: float = 0.0  # how far the estimate is outside the workspace box, 0 inside [m]
     battery_low: bool = False
     command: Command | None = None
 
@@ -131,7 +143,8 @@ class FlightStateMachine:
         ev: list[str] = []
         cfg = self.config
         s = self.state
-        airborne_states = (FlightState.TAKEOFF, FlightState.HOVER, FlightState.NMPC, FlightState.HOLD)
+        airborne_states = (FlightState.TAKEOFF, FlightState.HOVER, FlightState.NMPC, FlightState.HOLD,
+                           FlightState.RETURN)
 
         # A pilot's mode change wins over everything: stop commanding.
         if s in (*airborne_states, FlightState.LAND) and i.autopilot_mode not in GUIDED_MODES \
@@ -159,8 +172,16 @@ class FlightStateMachine:
         if self.state in airborne_states:
             if i.battery_low:
                 self._go(i.t_s, FlightState.LAND, "battery low", ev)
-            elif not i.inside_geofence:
-                self._go(i.t_s, FlightState.LAND, "geofence breached", ev)
+            elif i.outside_workspace_m > max(cfg.geofence_land_margin_m, cfg.geofence_margin_m) or (
+                    i.outside_workspace_m > cfg.geofence_margin_m and cfg.geofence_action == "land"):
+                self._go(i.t_s, FlightState.LAND, f"geofence breached by {i.outside_workspace_m:.2f} m", ev)
+            elif self.state is FlightState.RETURN and i.t_s - self._entered_s > cfg.geofence_return_s:
+                self._go(i.t_s, FlightState.LAND, f"not back inside the geofence after {cfg.geofence_return_s:g} s",
+                         ev)
+            elif i.outside_workspace_m > cfg.geofence_margin_m and self.state is not FlightState.TAKEOFF \
+                    and self.state is not FlightState.RETURN:
+                self._go(i.t_s, FlightState.RETURN,
+                         f"geofence breached by {i.outside_workspace_m:.2f} m: returning inside", ev)
             elif i.mocap_age_s > cfg.mocap_land_after_s:
                 self._go(i.t_s, FlightState.LAND, f"mocap stale {i.mocap_age_s:.2f} s", ev)
             elif i.command is Command.LAND:
@@ -235,6 +256,10 @@ class FlightStateMachine:
             return Decision(self.state, SetpointSource.LEVEL_HOLD, Request.NONE, tuple(ev))
         if self.state is FlightState.HOLD:
             self._go(i.t_s, FlightState.HOVER, f"recovered from {self._hold_reason}", ev)
+        if self.state is FlightState.RETURN:
+            if i.outside_workspace_m > 0.0:  # the loop's hold point is inside: the planner flies there
+                return Decision(self.state, SetpointSource.POSITION_HOLD, Request.NONE, tuple(ev))
+            self._go(i.t_s, FlightState.HOVER, "back inside the geofence", ev)
         if self._link_lost and cfg.on_link_loss == "land":
             self._go(i.t_s, FlightState.LAND, "ground link lost", ev)
             return Decision(self.state, SetpointSource.NONE, Request.LAND, tuple(ev))

@@ -18,7 +18,7 @@ from mavp.sim.scenario import SCENARIO_DIR, load_scenario
 FAULTS = SCENARIO_DIR / "faults"
 
 
-def _fly(tmp_path: Path, name: str) -> tuple[dict, list[str], list[dict]]:
+def _fly(tmp_path: Path, name: str, pushed_out: bool = False) -> tuple[dict, list[str], list[dict]]:
     m = run_scenario(load_scenario(FAULTS / f"{name}.yaml"), tmp_path, quiet=True)
     texts: list[str] = []
     cycles: list[dict] = []
@@ -29,7 +29,7 @@ def _fly(tmp_path: Path, name: str) -> tuple[dict, list[str], list[dict]]:
             else:
                 cycles.append(r.data)
     assert m["collisions"] == 0, m["collision_events"]
-    assert m["workspace_breaches"] == 0
+    assert m["workspace_breaches"] == 0 or pushed_out  # the push fault's breach is the fault itself
     assert not str(m["outcome"]).startswith("aborted"), m["outcome"]
     return m, texts, cycles
 
@@ -124,3 +124,12 @@ def test_a_pilot_mode_change_stops_the_setpoint_stream(tmp_path: Path) -> None:
     assert _has(texts, "->pilot", "LOITER")
     i = next(k for k, c in enumerate(cycles) if c["state"] == "pilot")
     assert len(cycles) - i > 10 and all(c["setpoint"] is None for c in cycles[i:])
+
+
+def test_a_push_out_of_the_geofence_returns_inside_and_the_goal_is_flown(tmp_path: Path) -> None:
+    m, texts, cycles = _fly(tmp_path, "geofence_push", pushed_out=True)
+    assert m["workspace_breaches"] >= 1  # the push did carry it out
+    assert _has(texts, "->return", "geofence breached") and _has(texts, "return->hover", "back inside the geofence")
+    assert not _has(texts, "->land", "geofence") and not _has(texts, "->land", "not back inside")
+    assert any(c["state"] == "return" for c in cycles)
+    assert m["reached_goal"]

@@ -106,12 +106,47 @@ def test_ground_link_loss_lands_when_configured_to() -> None:
     assert d.state is FlightState.LAND
 
 
-def test_geofence_breach_and_low_battery_land() -> None:
-    for change in ({"inside_geofence": False}, {"battery_low": True}):
+def test_a_far_geofence_breach_and_low_battery_land() -> None:
+    for change in ({"outside_workspace_m": 0.61}, {"battery_low": True}):
         fsm = FlightStateMachine()
         t = _fly_to_hover(fsm)
         air = replace(BASE, armed=True, landed=False, altitude_m=1.0)
         assert fsm.update(replace(air, t_s=t + 0.1, **change)).state is FlightState.LAND
+
+
+def test_a_geofence_breach_returns_inside_then_carries_on_with_the_goal() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    assert fsm.update(replace(air, t_s=t + 0.05)).state is FlightState.NMPC
+    assert fsm.update(replace(air, t_s=t + 0.1, outside_workspace_m=0.2)).state is FlightState.NMPC  # < margin
+    d = fsm.update(replace(air, t_s=t + 0.15, outside_workspace_m=0.35))
+    assert d.state is FlightState.RETURN and d.setpoint is SetpointSource.POSITION_HOLD
+    assert any("geofence breached by 0.35 m" in e for e in d.events)
+    d = fsm.update(replace(air, t_s=t + 1.0, outside_workspace_m=0.1))  # on its way back: still returning
+    assert d.state is FlightState.RETURN and d.setpoint is SetpointSource.POSITION_HOLD
+    d = fsm.update(replace(air, t_s=t + 1.5, outside_workspace_m=0.0))
+    assert d.state is FlightState.NMPC and d.setpoint is SetpointSource.PLANNER  # the goal again, at once
+    assert d.events == ("return->hover: back inside the geofence", "hover->nmpc: goal set")
+
+
+def test_a_geofence_return_that_takes_too_long_or_goes_too_far_lands() -> None:
+    for late, excess in ((5.2, 0.4), (1.0, 0.65)):
+        fsm = FlightStateMachine()
+        t = _fly_to_hover(fsm)
+        air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+        assert fsm.update(replace(air, t_s=t + 0.1, outside_workspace_m=0.4)).state is FlightState.RETURN
+        assert fsm.update(replace(air, t_s=t + 0.1 + late - 0.5, outside_workspace_m=0.4)).state \
+            is FlightState.RETURN
+        d = fsm.update(replace(air, t_s=t + 0.1 + late, outside_workspace_m=excess))
+        assert d.state is FlightState.LAND, (late, excess)
+
+
+def test_geofence_action_land_lands_at_the_first_breach() -> None:
+    fsm = FlightStateMachine(FailsafeConfig(geofence_action="land"))
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0)
+    assert fsm.update(replace(air, t_s=t + 0.1, outside_workspace_m=0.31)).state is FlightState.LAND
 
 
 def test_operator_hold_stops_the_goal_until_resumed() -> None:
