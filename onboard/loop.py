@@ -166,7 +166,8 @@ class Onboard:
             tracks = self.tracker.tracks(now if now is not None else 0.0)
         for tr in tracks:
             size = info[tr.name].size_m if tr.name in info else DEFAULT_PERSON_SIZE_M
-            axes = ellipsoid_axes_from_cuboid(size, self.planner_config.obstacles.buffer_m)
+            kind = info[tr.name].kind if tr.name in info else "person"
+            axes = ellipsoid_axes_from_cuboid(size, self.planner_config.obstacles.buffer_for(kind))
             if float(quadric(p, tr.center_enu_m, axes)) <= 0.0:
                 return f"goal is inside obstacle '{tr.name}' (its bounding ellipsoid S_o)"
         return None

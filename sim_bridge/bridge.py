@@ -43,6 +43,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import select
 import signal
 import sys
@@ -316,7 +317,9 @@ class Bridge:
 
     def close(self, truth_out: Path | None = None) -> None:
         if truth_out is not None:
-            Path(truth_out).write_text(json.dumps(self.truth_report(), indent=1))
+            tmp = Path(truth_out).with_suffix(".json.tmp")  # whole or absent, never half a file
+            tmp.write_text(json.dumps(self.truth_report(), separators=(",", ":")))
+            os.replace(tmp, truth_out)
             self.log(f"truth written to {truth_out}")
         if self.publisher is not None:
             self.publisher.close()

@@ -32,6 +32,8 @@ obstacles:
   slots: 8                  # fixed slot count: the problem never changes shape (V-A2 used up to 8)
   detection_range_m: 3.5    # Table II
   buffer_m: 0.2             # beta_o (> quadrotor radius 0.15 m, payload 0.089 m; vehicles/bebop2.yaml)
+  person_buffer_m: 0.35     # ours: beta_o for people (kind person/moving); null: buffer_m
+  static_buffer_m: null     # ours: beta_o for static structure (kind static); null: buffer_m
   expanded_buffer_m: 1.0    # beta_e of the potential field ellipsoid S_e
   cable_buffer_m: 0.0       # the cable has negligible cross-section (II-D.3)
   planar_field: true        # ours: an obstacle spanning the room's height (a person) repels horizontally only;

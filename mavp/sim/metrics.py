@@ -116,11 +116,12 @@ def compute_metrics(scenario: str, seed: int, lockstep: bool, truth: dict[str, A
     return {
         "scenario": scenario, "seed": seed, "lockstep": lockstep,
         "reached_goal": ttg is not None, "time_to_goal_s": ttg, "path_length_m": path,
-        "collisions": int(cl.get("collision_count") or 0),
+        # no clearance record (the simulator's truth is missing): unknown, never "0 collisions"
+        "collisions": int(cl.get("collision_count") or 0) if cl else None,
         "collision_events": cl.get("collisions") or [],
         "min_clearance_m": {body: {"people": pick(body, "dynamic"), "static": pick(body, "static")}
                             for body in ("quad", "payload", "cable")},
-        "workspace_breaches": int(cl.get("workspace_breach_count") or 0),
+        "workspace_breaches": int(cl.get("workspace_breach_count") or 0) if cl else None,
         "planner": fig["planner"], "loop": fig["loop"], "latency_ms": fig["latency_ms"],
         "failsafes": failsafes, "events": fig["events"], "mission_start_s": t0, "mission_end_s": mission_end_s,
         "goal_enu_m": list(goal) if goal is not None else None,

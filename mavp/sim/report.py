@@ -68,6 +68,10 @@ def _plot(out: Path, sc: Scenario, truth: dict[str, Any], metrics: dict[str, Any
     return name
 
 
+def _count(n: int | None) -> str:
+    return "unknown (no truth record)" if n is None else str(n)
+
+
 def write_report(out: Path, sc: Scenario, metrics: dict[str, Any]) -> Path:
     truth_path = out / "truth.json"
     truth = json.loads(truth_path.read_text()) if truth_path.exists() else {}
@@ -80,7 +84,8 @@ def write_report(out: Path, sc: Scenario, metrics: dict[str, Any]) -> Path:
         f"in {_fmt(metrics.get('wall_time_s'), ' s')} wall",
         f"- reached goal: **{metrics['reached_goal']}**, time to goal {_fmt(metrics['time_to_goal_s'], ' s')}, "
         f"path length {_fmt(metrics['path_length_m'], ' m')}",
-        f"- collisions: **{metrics['collisions']}**, workspace breaches: **{metrics['workspace_breaches']}**", "",
+        f"- collisions: **{_count(metrics['collisions'])}**, workspace breaches: "
+        f"**{_count(metrics['workspace_breaches'])}**", "",
         "| body | min clearance to people [m] | to static obstacles [m] |", "| --- | --- | --- |",
     ]
     for body in ("quad", "payload", "cable"):

@@ -29,6 +29,8 @@ from mavp.sim.metrics import compute_metrics
 from mavp.sim.scenario import ResolvedScenario, Scenario, resolve_scenario
 from mavp.zenoh_config import free_tcp_port, peer_config
 
+BRIDGE_STOP_S = 120.0  # a 30-minute flight's truth record is ~70 MB of JSON: writing it takes seconds, more when loaded
+
 
 class SimRunError(RuntimeError):
     """A process of the run failed to start or the run could not be conducted."""
@@ -182,8 +184,8 @@ class SimRun:
 
     def stop(self) -> None:
         for name in ("onboard", "ground", "bridge"):
-            if name in self.procs:
-                self.procs[name].stop()
+            if name in self.procs:  # the bridge writes the truth record as it exits: give it time
+                self.procs[name].stop(timeout_s=BRIDGE_STOP_S if name == "bridge" else 10.0)
 
     def hub(self) -> str:
         return f"tcp/127.0.0.1:{self.zenoh_port}"
@@ -218,6 +220,9 @@ class SimRun:
             point = list(sc.goal.waypoints_m[-1])
         metrics = compute_metrics(sc.name, self.seed, self.lockstep, truth, self.out / "onboard.mcap", point,
                                   mission_end_s=self.mission_end_s)
+        if not truth and not outcome.startswith("aborted"):
+            code = self.procs["bridge"].popen.returncode if "bridge" in self.procs else None
+            outcome = f"aborted: the simulator wrote no truth record (bridge exit code {code})"
         metrics["outcome"] = outcome
         metrics["wall_time_s"] = time.monotonic() - wall0
         metrics["exit_codes"] = {n: p.popen.returncode for n, p in self.procs.items()}

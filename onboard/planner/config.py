@@ -86,6 +86,12 @@ class Obstacles(StrictModel):
     slots: int = Field(default=8, ge=1, le=32, description="obstacle slots in the compiled problem")
     detection_range_m: float = Field(default=3.5, gt=0, description="obstacles farther are dropped")
     buffer_m: float = Field(default=0.2, ge=0, description="beta_o of S_o (> body radius r_c)")
+    person_buffer_m: float | None = Field(
+        default=0.35, ge=0, description="ours: beta_o for people (kind person or moving), who turn and speed up "
+        "where the constant-velocity prediction says not; null: buffer_m")
+    static_buffer_m: float | None = Field(
+        default=None, ge=0, description="ours: beta_o for static structure (kind static), surveyed and still; "
+        "null: buffer_m")
     expanded_buffer_m: float = Field(default=1.0, ge=0, description="beta_e of S_e (>> beta_o)")
     cable_buffer_m: float = Field(default=0.0, ge=0, description="buffer of the cable's S_o (thesis: 0)")
     planar_field: bool = Field(
@@ -108,6 +114,12 @@ class Obstacles(StrictModel):
         "IPOPT did not (cap 0.15 m: 8-mover time-to-goal 7.5 % behind IPOPT)")
     moving_growth_cap_m: float = Field(default=0.3, ge=0, description="the widening's largest value")
     moving_speed_m_s: float = Field(default=0.05, ge=0, description="an obstacle faster than this is moving")
+
+    def buffer_for(self, kind: str) -> float:
+        """beta_o of S_o for an obstacle of this kind (``ObstacleEstimate.kind``)."""
+        if kind == "static":
+            return self.buffer_m if self.static_buffer_m is None else self.static_buffer_m
+        return self.buffer_m if self.person_buffer_m is None else self.person_buffer_m
 
 
 class Steering(StrictModel):

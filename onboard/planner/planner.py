@@ -262,7 +262,7 @@ class Planner:
 
     def _collision_axes(self, o: ObstacleEstimate) -> np.ndarray:
         """S_o's semi-axes (3,); the vertical one infinite for an obstacle spanning the room's height."""
-        ax = ellipsoid_axes_from_cuboid(o.size_m, self.config.obstacles.buffer_m)
+        ax = ellipsoid_axes_from_cuboid(o.size_m, self.config.obstacles.buffer_for(o.kind))
         if self.problem.blocks_height(float(o.center_enu_m[2]), float(ax[2])):
             ax = np.array([ax[0], ax[1], np.inf])
         return ax

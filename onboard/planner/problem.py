@@ -370,7 +370,7 @@ class PlannerProblem:
             if j < len(kept):
                 ob = kept[j]
                 P[o0:o0 + 3] = self.predict(ob, t)
-                ax_o = ellipsoid_axes_from_cuboid(ob.size_m, oc.buffer_m)
+                ax_o = ellipsoid_axes_from_cuboid(ob.size_m, oc.buffer_for(ob.kind))
                 P[o0 + 3:o0 + 6] = ax_o[:, None]
                 P[o0 + 6:o0 + 9] = ellipsoid_axes_from_cuboid(ob.size_m, oc.cable_buffer_m)[:, None]
                 ax_e = ellipsoid_axes_from_cuboid(ob.size_m, oc.expanded_buffer_m)

@@ -170,7 +170,7 @@ def test_a_walking_persons_collision_set_widens_along_the_horizon_a_standing_one
     walking, standing = person("a", 0.0, 1.0, vx=0.8), person("b", 0.0, -1.0)
     sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walking, standing])
     t = np.arange(pr.N + 1) * cfg.dt_s
-    base = ellipsoid_axes_from_cuboid(walking.size_m, oc.buffer_m)
+    base = ellipsoid_axes_from_cuboid(walking.size_m, oc.buffer_for("person"))
     cable = ellipsoid_axes_from_cuboid(walking.size_m, oc.cable_buffer_m)
     grow = np.minimum(oc.moving_growth_m_s * t, oc.moving_growth_cap_m)
     a, b = pr.layout.slot(0), pr.layout.slot(1)  # slots in name order
@@ -180,3 +180,21 @@ def test_a_walking_persons_collision_set_widens_along_the_horizon_a_standing_one
         np.testing.assert_allclose(sp.P[b + 3 + i], base[i])
     assert sp.P[a + 3, 0] == base[0]                                    # stage 0: the measured state's check
     assert sp.P[a + 3, -1] == pytest.approx(base[0] + oc.moving_growth_cap_m)  # capped (0.9 s x 0.6 > 0.3)
+
+
+def test_people_and_static_structure_get_their_own_collision_buffers(small_config, vehicle) -> None:
+    cfg = _with(small_config, "obstacles", person_buffer_m=0.35, static_buffer_m=0.12)
+    pr, x0 = PlannerProblem(cfg, vehicle), model.hover_state((-1.5, 0.0, 1.0))
+    pole = ObstacleEstimate("pole", np.array([0.0, -1.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static")
+    walker = person("a", 0.0, 1.0, vx=0.5)
+    sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walker, pole])
+    assert sp.used == ("a", "pole")
+    for j, (ob, beta) in enumerate(((walker, 0.35), (pole, 0.12))):
+        o0 = pr.layout.slot(j)
+        np.testing.assert_allclose(sp.P[o0 + 3:o0 + 5, 0], ellipsoid_axes_from_cuboid(ob.size_m, beta)[:2])
+    thesis = _with(small_config, "obstacles", person_buffer_m=None, static_buffer_m=None)
+    unset = PlannerProblem(thesis, vehicle).parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walker, pole])
+    for j, ob in enumerate((walker, pole)):  # null: the thesis' single beta_o for both
+        o0 = pr.layout.slot(j)
+        np.testing.assert_allclose(unset.P[o0 + 3:o0 + 5, 0],
+                                   ellipsoid_axes_from_cuboid(ob.size_m, small_config.obstacles.buffer_m)[:2])
