@@ -162,7 +162,7 @@ class Bridge:
                 push[:3] += (fx, fy, fz)
         p.step(u, dt, disturbance=push if push.any() else None)
         if self.mission_start_s is not None or not self.config.world_starts_with_mission:
-            self.world.step(dt)
+            self.world.step(dt, avoid=(p.pos_enu_m, p.payload_pos_enu_m))
         t = p.t_s
         self.recorder.record(t, p, self.world)
         self.mocap.capture(t, p, self.world)

@@ -22,18 +22,24 @@ no size, SEED-NOTES), so a person standing on the floor has its centre at z = 0.
   turns at most ``turn_rate_deg_s`` (120 deg/s), so turning back takes about 1.5 s, as a person's does,
   instead of no time; the path curves, so a waypoint is taken within 0.15 m. It walks on the floor (centre at
   z = w/2) unless ``position_m`` gives a start (then its z is kept); without one it starts at a random
-  point. Walkers do not avoid each other or the vehicle.
+  point. Walkers do not avoid each other. By default they do not avoid the vehicle either (the hardest
+  case: a person who never looks up). With ``keep_away_m`` > 0 (and ``relax_s`` > 0) a walker notices the
+  vehicle's bodies (``world.step(dt, avoid=[p_quad, p_payload])``) nearer than that, horizontally, from its
+  centre and not behind it: it turns away (its desired direction is the target's less twice the closeness
+  ``w = 1 - d / keep_away_m`` times the unit vector to the body) and slows to ``(1 - w)`` of its pace, as
+  people give a drone room.
 
 Reproducible: each obstacle draws from its own generator seeded by (world seed, obstacle name), so adding
 a static obstacle does not change how the others walk. Config objects are pydantic (``StrictModel``)::
 
-    World(specs, workspace, seed)   world.step(dt)   world.t_s   world.obstacles -> list[ObstacleTruth]
+    World(specs, workspace, seed)   world.step(dt, avoid=())   world.t_s   world.obstacles -> list[ObstacleTruth]
 """
 
 from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Literal
@@ -103,6 +109,9 @@ class ObstacleSpec(StrictModel):
                            "take no time")
     turn_rate_deg_s: float = Field(default=120.0, gt=0, description="random_walk with relax_s > 0: the "
                                    "fastest turn of the walking direction [deg/s]")
+    keep_away_m: float = Field(default=0.0, ge=0, description="random_walk with relax_s > 0: turn away from and "
+                               "slow down for the vehicle's bodies nearer than this, horizontally, from the "
+                               "walker's centre [m]; 0: the walker never notices the vehicle")
 
     @model_validator(mode="after")
     def _consistent(self) -> ObstacleSpec:
@@ -126,6 +135,8 @@ class ObstacleSpec(StrictModel):
         if self.kind == "random_walk" and not (
                 self.min_speed_m_s < self.mean_speed_m_s < self.max_speed_m_s):
             raise ValueError("random_walk needs min_speed_m_s < mean_speed_m_s < max_speed_m_s")
+        if self.keep_away_m > 0 and (self.kind != "random_walk" or self.relax_s <= 0):
+            raise ValueError("keep_away_m needs a random_walk with relax_s > 0")
         return self
 
 
@@ -187,6 +198,7 @@ class World:
         if dup:
             raise ValueError(f"obstacle names must be unique; repeated: {dup}")
         self._movers = [self._make(s) for s in specs]
+        self._avoid: list[np.ndarray] = []
 
     @classmethod
     def from_spec(cls, spec: WorldSpec, seed: int = 0) -> World:
@@ -261,10 +273,12 @@ class World:
         raise KeyError(f"no obstacle named {name!r}")
 
     # --- motion ---------------------------------------------------------------------------------
-    def step(self, dt: float) -> None:
-        """Advance every obstacle by ``dt`` seconds (exactly: events inside dt are resolved)."""
+    def step(self, dt: float, avoid: Sequence[np.ndarray] = ()) -> None:
+        """Advance every obstacle by ``dt`` seconds (exactly: events inside dt are resolved). ``avoid``: the
+        vehicle's body positions (ENU [m]) for walkers with ``keep_away_m``, held over ``dt``."""
         if not (math.isfinite(dt) and dt >= 0):
             raise ValueError(f"dt must be a non-negative finite number of seconds, got {dt}")
+        self._avoid = [np.asarray(p, float)[:2] for p in avoid if np.all(np.isfinite(np.asarray(p, float)))]
         t0 = self.t_s
         for m in self._movers:
             kind = m.spec.kind
@@ -378,8 +392,22 @@ class World:
             if dist < self.ARRIVE_M or (abs(err) > np.pi / 2 and dist < 2.0 * r_turn):
                 m.target = self._random_target(m)
                 continue
+            want = m.speed
+            if s.keep_away_m > 0 and self._avoid:
+                e = np.array([np.cos(psi), np.sin(psi)])
+                push = np.zeros(2)
+                for b in self._avoid:
+                    rel = b - m.pos[:2]
+                    r = float(np.linalg.norm(rel))
+                    if 1e-9 < r < s.keep_away_m and float(rel @ e) > -0.2 * r:  # near, and not behind
+                        w = 1.0 - r / s.keep_away_m
+                        push -= 2.0 * w * rel / r
+                        want = min(want, m.speed * (1.0 - w))
+                if push.any():
+                    goal_dir = d / dist + push
+                    err = float(np.angle(np.exp(1j * (np.arctan2(goal_dir[1], goal_dir[0]) - psi))))
             psi += float(np.clip(err, -w_max * h, w_max * h))
-            pace += (m.speed - pace) * k
+            pace += (want - pace) * k
             m.pos = m.pos.copy()
             m.pos[:2] += pace * h * np.array([np.cos(psi), np.sin(psi)])
             m.pos[:2] = np.clip(m.pos[:2], lo[:2], hi[:2])  # a curve may graze a wall: it stops there

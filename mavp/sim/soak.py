@@ -8,6 +8,7 @@ of the control cycles; the log complete (readable to the end, no gap longer than
 
 ``--json FILE`` keys (stable): ``duration_s``, ``people``, ``wall_field`` (the ``--wall-field`` given, or null),
 ``planner`` (the planner changes flown: ``--planner FILE``'s mapping with ``--wall-field`` merged in, {} for none),
+``walkers_keep_away_m`` (``--walkers-keep-away``: 0 = people never notice the vehicle),
 ``goals_sent``, ``goals_accepted``, ``collisions``,
 ``workspace_breaches``, ``min_clearance_m``, ``rss_mb`` {warm, end, growth_pct}, ``cycles``,
 ``deadline_misses``, ``deadline_miss_pct``, ``log`` {records, max_gap_s, complete}, ``verdicts`` {name: bool}.
@@ -39,7 +40,8 @@ def _rss_mb(pid: int) -> float | None:
 
 def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period_s: float = 20.0,
              seed: int = 0, warmup_s: float = 60.0, quiet: bool = False,
-             wall_field: float | None = None, planner_changes: dict[str, Any] | None = None) -> dict[str, Any]:
+             wall_field: float | None = None, planner_changes: dict[str, Any] | None = None,
+             walkers_keep_away_m: float = 0.0) -> dict[str, Any]:
     import zenoh
 
     from groundstation.client import GroundClient
@@ -55,7 +57,7 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
     sc = Scenario.model_validate({
         "name": "soak", "planner": planner, "duration_s": duration_s, "seed": seed, "start_enu_m": [0.0, 0.0, 1.4],
         # people start at the room's edges, away from the take-off point in the middle, then walk at random
-        "obstacles": [{"name": f"person{i + 1}", "kind": "random_walk",
+        "obstacles": [{"name": f"person{i + 1}", "kind": "random_walk", "keep_away_m": walkers_keep_away_m,
                        "position_m": [(-2.4, 2.4)[i % 2], (-0.9, 0.9)[(i // 2) % 2], 0.9]} for i in range(people)],
         "end": {"land": True}, "obstacles_start_with_mission": True,  # nobody walks into the take-off
     })
@@ -115,6 +117,7 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
     period = 1.0 / sc.rate_hz
     result: dict[str, Any] = {
         "duration_s": duration_s, "people": people, "wall_field": wall_field, "planner": planner,
+        "walkers_keep_away_m": walkers_keep_away_m,
         "goals_sent": sent, "goals_accepted": accepted,
         "collisions": m["collisions"], "workspace_breaches": m["workspace_breaches"],
         "min_clearance_m": m["min_clearance_m"], "outcome": outcome,
@@ -148,6 +151,9 @@ def soak(
     planner_file: Annotated[Path | None, typer.Option(
         "--planner", help="YAML mapping of planner config changes for this flight, as a scenario's planner: "
                           "block (e.g. obstacles: {buffer_m: 0.35})")] = None,
+    walkers_keep_away: Annotated[float, typer.Option(
+        min=0.0, help="people turn away from and slow down for the vehicle nearer than this [m] (the world's "
+                      "keep_away_m); 0: they never notice it, the hardest case")] = 0.0,
 ) -> None:
     """Soak: a long lock-step flight among people with changing goals; checks memory, deadlines, log, safety."""
     changes: dict[str, Any] | None = None
@@ -161,7 +167,8 @@ def soak(
             raise ConfigError(f"{planner_file}: {exc}") from exc
         if not isinstance(changes, dict):
             raise ConfigError(f"{planner_file}: expected a mapping of planner config fields")
-    r = run_soak(out, duration, people, goal_period, seed, wall_field=wall_field, planner_changes=changes)
+    r = run_soak(out, duration, people, goal_period, seed, wall_field=wall_field, planner_changes=changes,
+                 walkers_keep_away_m=walkers_keep_away)
     print(json.dumps(jsonable({k: r[k] for k in ("duration_s", "goals_accepted", "collisions", "rss_mb",
                                                   "deadline_miss_pct", "log", "verdicts", "wall_time_s")}),
                      indent=1))

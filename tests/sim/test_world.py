@@ -149,3 +149,30 @@ def test_walkers_turn_and_change_pace_like_people_not_in_no_time(relax_s: float)
     else:
         assert max(turn) > 1000.0              # a waypoint reached: the new heading at once
         assert max(accel) > 10.0
+
+
+def _walker_heading_at_a_hovering_vehicle(keep_away_m: float) -> float:
+    """Closest horizontal approach of a walker to a vehicle hovering 1.5 m ahead on its first leg [m]."""
+    for seed in range(50):  # a first leg long enough to put the vehicle on it, 1.5 m ahead
+        spec = ObstacleSpec(name="walker", kind="random_walk", position_m=(-2.5, 0.0, 0.9), mean_speed_m_s=0.8,
+                            min_speed_m_s=0.6, keep_away_m=keep_away_m)
+        world = World([spec], Workspace(), seed=seed)
+        start, target = world.obstacles[0].center_enu_m, world._movers[0].target
+        assert target is not None
+        leg = target[:2] - start[:2]
+        if np.linalg.norm(leg) > 3.0:
+            break
+    vehicle = np.r_[start[:2] + 1.5 * leg / np.linalg.norm(leg), 1.4]
+    payload = vehicle - np.array([0.0, 0.0, 0.77])
+    closest = np.inf
+    for _ in range(200):  # 10 s
+        world.step(0.05, avoid=(vehicle, payload))
+        closest = min(closest, float(np.linalg.norm(world.obstacles[0].center_enu_m[:2] - vehicle[:2])))
+    return closest
+
+
+def test_a_walker_that_keeps_away_gives_the_vehicle_room_and_an_oblivious_one_walks_into_it() -> None:
+    assert _walker_heading_at_a_hovering_vehicle(0.0) < 0.1    # the default: straight through
+    assert _walker_heading_at_a_hovering_vehicle(1.0) > 0.45   # turned away and slowed down
+    with pytest.raises(ValidationError, match="keep_away_m needs"):
+        ObstacleSpec(name="w", kind="random_walk", relax_s=0.0, keep_away_m=1.0)
