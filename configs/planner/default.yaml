@@ -47,6 +47,16 @@ steering:
   directions: 8
   range_m: 3.5
   speed_eps_m_s: 0.1        # smoothing of the velocity heading at v = 0 (ours)
+refuge:                     # ours: when a person walks at the vehicle, steer for the roomiest reachable spot
+  enabled: true             # (onboard/planner/refuge.py); false: the thesis
+  lookahead_s: 3.0          # people predicted this far ahead [s] (the NMPC sees 0.9 s)
+  threat_m: 0.5             # a person whose predicted S_o comes this near the vehicle held still is a threat [m]
+  min_speed_m_s: 0.2        # slower people are no threat
+  grid_m: 0.2               # candidate refuges every 0.2 m ...
+  wall_margin_m: 0.4        # ... at least 0.4 m off the side walls
+  speed_m_s: 1.0            # the assumed flight speed to a refuge [m/s]
+  enough_m: 0.4             # clearance beyond this counts no more: then the refuge nearest the goal
+  switch_gain_m: 0.1        # a new refuge must keep 0.1 m more clearance than the current one
 deadlock:                   # ours: break a symmetric stall (an obstacle exactly on the line to the goal)
   enabled: true
   speed_m_s: 0.2            # stalled: horizontal speed below this ...

@@ -131,6 +131,23 @@ class Steering(StrictModel):
     speed_eps_m_s: float = Field(default=0.1, gt=0, description="smoothing of the heading at v = 0")
 
 
+class Refuge(StrictModel):
+    """Ours: steer for the roomiest reachable spot when a person walks at the vehicle
+    (:mod:`onboard.planner.refuge`); ``enabled: false`` flies the thesis."""
+
+    enabled: bool = True
+    lookahead_s: float = Field(default=3.0, gt=0, description="how far ahead people are predicted [s]")
+    threat_m: float = Field(default=0.5, ge=0, description="a person whose predicted S_o comes this near the "
+                            "vehicle held still (horizontally) is a threat [m]")
+    min_speed_m_s: float = Field(default=0.2, ge=0, description="slower people are no threat")
+    grid_m: float = Field(default=0.2, gt=0, description="spacing of the candidate refuges [m]")
+    wall_margin_m: float = Field(default=0.4, ge=0, description="candidates keep this far off the side walls [m]")
+    speed_m_s: float = Field(default=1.0, gt=0, description="the assumed flight speed to a refuge [m/s]")
+    enough_m: float = Field(default=0.4, gt=0, description="clearance beyond this counts no more: of the "
+                            "refuges that keep it, the nearest the goal (not the farthest corner) [m]")
+    switch_gain_m: float = Field(default=0.1, ge=0, description="a new refuge must score this much better [m]")
+
+
 class Deadlock(StrictModel):
     """Breaking a symmetric stall (ours; :meth:`onboard.planner.planner.Planner._stall_guess`). An obstacle
     exactly on the line to the goal is a saddle of eq 26-29: the potential field has no lateral gradient
@@ -239,6 +256,7 @@ class PlannerConfig(StrictModel):
     obstacles: Obstacles = Obstacles()
     steering: Steering = Steering()
     deadlock: Deadlock = Deadlock()
+    refuge: Refuge = Refuge()
     solver: Solver = Solver()
 
     def replace(self, **changes: object) -> PlannerConfig:

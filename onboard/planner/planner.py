@@ -27,7 +27,7 @@ import numpy as np
 from onboard.model.geometry import ellipsoid_axes_from_cuboid
 from onboard.model.layout import NU, NX, POS, VEL
 from onboard.model.params import VehicleParams
-from onboard.planner import stall
+from onboard.planner import refuge, stall
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
 from onboard.planner.codegen import NumpyCall
@@ -93,6 +93,7 @@ class Planner:
         self._stalled = 0
         # a live detour: (gap point, where it began, cycles left, the goal it serves, its blocker's name)
         self._detour: tuple[np.ndarray, np.ndarray, int, np.ndarray, str] | None = None
+        self._refuge: tuple[refuge.Refuge, np.ndarray] | None = None  # (the refuge, where the flight to it began)
         self._tilt_to_accel = self._input_map()
 
     def _input_map(self) -> np.ndarray:
@@ -120,6 +121,7 @@ class Planner:
     def reset(self) -> None:
         """Forget the warm start, the remembered start and the failure count (e.g. after a mode change)."""
         self._prev, self._prev_U, self._failures, self._goal, self._start = None, None, 0, None, None
+        self._refuge = None
         self._seed = None
         self._stalled = 0
         self._detour = None
@@ -157,6 +159,10 @@ class Planner:
         real_goal, own_weights = goal, weights
         ahead_note = self._detour_ahead(x0, goal, obstacles) if self._detour is None else ""
         goal, start = self._nav_goal(x0, goal, start, obstacles)
+        refuge_note = ""
+        if self.config.refuge.enabled and self._detour is None:
+            goal, start, refuge_note = self._refuge_goal(x0, goal, start, obstacles)
+            ahead_note += refuge_note
         if self._detour is not None:  # through a chosen gap: the field's basin is what held the plan back
             w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
             weights = {**(weights or {}), "potential_field": w_pf * self.config.deadlock.detour_field_scale,
@@ -337,6 +343,41 @@ class Planner:
             return goal, start
         self._detour = (point, began, cycles_left - 1, for_goal, blocker)
         return point, began
+
+    def _refuge_goal(self, x0: np.ndarray, goal: np.ndarray, start: np.ndarray,
+                     obstacles: Sequence[ObstacleEstimate]) -> tuple[np.ndarray, np.ndarray, str]:
+        """The goal and p_start for this cycle with a refuge from people walking at the vehicle
+        (:mod:`onboard.planner.refuge`), and a note for the plan's message ("" without a refuge)."""
+        rc, ws = self.config.refuge, self.config.workspace
+        people = [o for o in obstacles if o.kind != "static"]
+        axes = [float(np.max(ellipsoid_axes_from_cuboid(o.size_m, self.config.obstacles.buffer_for(o.kind))[:2]))
+                for o in people]
+        p = x0[POS][:2]
+        who = refuge.threats(p, people, axes, self.problem.predict, rc.lookahead_s, rc.threat_m, rc.min_speed_m_s)
+        if not who:
+            self._refuge = None
+            return goal, start, ""
+        lo = np.asarray(ws.min_enu_m[:2], float) + rc.wall_margin_m
+        hi = np.asarray(ws.max_enu_m[:2], float) - rc.wall_margin_m
+        point, score, _ = refuge.best_refuge(p, goal[:2], people, axes, self.problem.predict, lo, hi,
+                                             rc.lookahead_s, rc.grid_m, rc.speed_m_s, rc.enough_m)
+        to_goal, kept = refuge.path_scores(
+            p, np.stack([goal[:2], self._refuge[0].point_xy if self._refuge is not None else goal[:2]]), people,
+            axes, self.problem.predict, rc.lookahead_s, rc.speed_m_s)
+        if min(float(to_goal), rc.enough_m) >= min(score, rc.enough_m) - rc.switch_gain_m:
+            self._refuge = None  # the way to the goal is as good as any refuge
+            return goal, start, ""
+        if self._refuge is not None:
+            old, began = self._refuge
+            if min(score, rc.enough_m) <= min(float(kept), rc.enough_m) + rc.switch_gain_m:
+                point, score, began = old.point_xy, kept, began
+            else:
+                began = x0[POS].copy()
+        else:
+            began = x0[POS].copy()
+        self._refuge = (refuge.Refuge(point, score, who[0]), began)
+        target = np.array([point[0], point[1], goal[2]])
+        return target, began, f", refuge ({point[0]:.2f}, {point[1]:.2f}) from {who[0]}"
 
     def _stall_guess(self, x0: np.ndarray, side: np.ndarray, guess: Iterate) -> Iterate:
         """The warm start replaced by a rollout of the guess's inputs plus a sideways tilt (deadlock.tilt_deg

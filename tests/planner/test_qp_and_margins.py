@@ -88,8 +88,9 @@ def _fly_head_on(planner: Planner, steps: int) -> np.ndarray:
 
 
 def test_a_refining_iteration_removes_the_slack_one_real_time_iteration_leaves(small_config, vehicle) -> None:
-    rti = _fly_head_on(Planner(_with(small_config, refine_iterations=0), vehicle), 50)
-    refined = _fly_head_on(Planner(_with(small_config, refine_iterations=1), vehicle), 50)
+    close = small_config.replace(refuge={"enabled": False})  # the refuge would keep it far off: no slack to remove
+    rti = _fly_head_on(Planner(_with(close, refine_iterations=0), vehicle), 50)
+    refined = _fly_head_on(Planner(_with(close, refine_iterations=1), vehicle), 50)
     assert np.sum(rti > 1e-4) >= 3          # one Gauss-Newton step leaves millimetres on the ellipsoid
     assert np.sum(refined > 1e-4) < np.sum(rti > 1e-4)
     assert refined.max() < 0.1 * rti.max()

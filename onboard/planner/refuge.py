@@ -1,0 +1,88 @@
+"""A refuge from people walking at the vehicle (ours, ``refuge`` in the planner config; on by default).
+
+The NMPC sees 0.9 s ahead (N = 18). A person walking at 1 m/s who will reach a hovering vehicle in 1.5 s is
+beyond that, and when the plan does react, it dodges to the locally best side, which in a small room can
+be a corner the person then walks into (30-minute soak: each contact followed a dodge into a corner or
+against a wall). This module looks further ahead and across the whole room, in the spirit of the thesis'
+assistive steering (eq 30), which also picks a direction for the optimiser to follow:
+
+* **threat**: a moving person (kind ``person``/``moving``, faster than ``min_speed_m_s``) whose
+  constant-velocity prediction comes within ``threat_m`` of the vehicle's horizontal position (the vehicle
+  held where it is) in the next ``lookahead_s``;
+* **goal first**: no refuge while flying straight for the goal (at ``speed_m_s``, then staying there) is
+  predicted to keep as much clearance (up to ``enough_m``, less ``switch_gain_m``) as the best refuge: a
+  person crossing far ahead, or walking away, leaves the flight alone;
+* **refuge**: otherwise, of the points of a ``grid_m`` grid over the workspace less ``wall_margin_m``, the one
+  where the vehicle, flying there in a straight line at ``speed_m_s`` and staying, keeps the largest
+  smallest horizontal distance to every person's predicted footprint over the look-ahead, counted up to
+  ``enough_m`` only (ties, to 5 cm: nearer the goal). Without the cap the farthest corner always won, and a
+  corner is where the next person traps the vehicle. The planner steers for it instead of the goal (the
+  collision constraints and the field unchanged) until no threat is left; it changes refuge only for one
+  ``switch_gain_m`` better.
+
+Distances are between centres less each person's S_o horizontal semi-axis (the planner's own collision
+set), in metres; predictions reflect at the walls as the planner's do.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from onboard.planner.types import ObstacleEstimate
+
+
+@dataclass(frozen=True)
+class Refuge:
+    point_xy: np.ndarray   # (2,) where to go, ENU [m]
+    score_m: float         # its smallest predicted clearance over the look-ahead [m]
+    threat: str            # the name of the person who triggered it
+
+
+def threats(p_xy: np.ndarray, people: Sequence[ObstacleEstimate], axes_xy: Sequence[float],
+            predict: Callable[[ObstacleEstimate, np.ndarray], np.ndarray], lookahead_s: float,
+            threat_m: float, min_speed_m_s: float, step_s: float = 0.1) -> list[str]:
+    """Names of the people whose predicted S_o (horizontal) comes within ``threat_m`` of ``p_xy``."""
+    t = np.arange(0.0, lookahead_s + 1e-9, step_s)
+    out = []
+    for ob, a in zip(people, axes_xy, strict=True):
+        if float(np.linalg.norm(ob.vel_enu_m_s[:2])) < min_speed_m_s:
+            continue
+        c = predict(ob, t)[:2]                                    # (2, K)
+        gap = np.linalg.norm(c - p_xy[:, None], axis=0) - a
+        if float(gap.min()) < threat_m:
+            out.append(ob.name)
+    return out
+
+
+def path_scores(p_xy: np.ndarray, cand: np.ndarray, people: Sequence[ObstacleEstimate], axes_xy: Sequence[float],
+                predict: Callable[[ObstacleEstimate, np.ndarray], np.ndarray], lookahead_s: float, speed_m_s: float,
+                step_s: float = 0.1) -> np.ndarray:
+    """(M,) the smallest predicted clearance to any person's S_o (horizontal) [m] of flying from ``p_xy`` to
+    each candidate (M, 2) in a straight line at ``speed_m_s`` and staying there, over the look-ahead."""
+    t = np.arange(0.0, lookahead_s + 1e-9, step_s)                              # (K,)
+    travel = np.linalg.norm(cand - p_xy, axis=1)                                # (M,)
+    frac = np.clip(t[None, :] * speed_m_s / np.maximum(travel[:, None], 1e-9), 0.0, 1.0)  # (M, K)
+    path = p_xy[None, None, :] + frac[..., None] * (cand - p_xy)[:, None, :]   # (M, K, 2)
+    score = np.full(len(cand), np.inf)
+    for ob, a in zip(people, axes_xy, strict=True):
+        c = predict(ob, t)[:2].T                                                # (K, 2)
+        score = np.minimum(score, (np.linalg.norm(path - c[None], axis=2) - a).min(axis=1))
+    return score
+
+
+def best_refuge(p_xy: np.ndarray, goal_xy: np.ndarray, people: Sequence[ObstacleEstimate],
+                axes_xy: Sequence[float], predict: Callable[[ObstacleEstimate, np.ndarray], np.ndarray],
+                lo_xy: np.ndarray, hi_xy: np.ndarray, lookahead_s: float, grid_m: float, speed_m_s: float,
+                enough_m: float = np.inf) -> tuple[np.ndarray, float, np.ndarray]:
+    """(point (2,), its score [m], every candidate's score (M,)) for the refuge search (module docstring)."""
+    xs = np.arange(lo_xy[0], hi_xy[0] + 1e-9, grid_m)
+    ys = np.arange(lo_xy[1], hi_xy[1] + 1e-9, grid_m)
+    cand = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)  # (M, 2)
+    score = path_scores(p_xy, cand, people, axes_xy, predict, lookahead_s, speed_m_s)
+    # clearance counts up to enough_m; ties (within 5 cm) go to the candidate nearer the goal
+    rank = np.round(np.minimum(score, enough_m) / 0.05) - 1e-3 * np.linalg.norm(cand - goal_xy, axis=1)
+    i = int(np.argmax(rank))
+    return cand[i], float(score[i]), score

@@ -1,0 +1,73 @@
+"""The refuge from people walking at the vehicle (onboard/planner/refuge.py): found, taken, and left."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from onboard import model
+from onboard.planner.config import PlannerConfig
+from onboard.planner.planner import Planner
+from onboard.planner.refuge import best_refuge, threats
+
+from .conftest import person
+
+LO, HI = np.array([-2.6, -1.1]), np.array([2.6, 1.1])  # the default workspace less the 0.4 m wall margin
+
+
+def _cv(ob, t):  # straight-on constant velocity (no walls)
+    return ob.center_enu_m[:, None] + ob.vel_enu_m_s[:, None] * t[None, :]
+
+
+def test_a_person_walking_at_the_vehicle_is_a_threat_one_walking_away_or_standing_is_not() -> None:
+    p = np.array([0.0, 0.0])
+    at, away, still = person("at", -2.0, 0.0, vx=1.0), person("away", -1.5, 0.0, vx=-1.0), person("still", 0, 1.2)
+    assert threats(p, [at, away, still], [0.78] * 3, _cv, 2.0, 0.5, 0.2) == ["at"]
+    assert threats(p, [at], [0.78], _cv, 0.5, 0.5, 0.2) == []  # not within the look-ahead
+
+
+def test_the_refuge_is_off_the_persons_path_and_out_of_the_corner_it_walks_into() -> None:
+    # the vehicle near the north-east corner, a person walking at it from the west along the wall
+    p = np.array([2.2, 0.9])
+    walker = person("w", 0.2, 0.9, vx=1.0)
+    point, score, scores = best_refuge(p, np.array([2.4, 1.0]), [walker], [0.78], _cv, LO, HI, 3.0, 0.2, 1.0)
+    assert score > 0.3                       # a place that keeps clear of the person's S_o, with room to spare
+    assert point[1] < 0.0                    # across the room from the person's line (y = 0.9)
+    assert score > np.median(scores) + 0.2   # and much better than a typical candidate
+    corner = np.argmin(np.linalg.norm(np.stack(np.meshgrid(np.arange(LO[0], HI[0] + 1e-9, 0.2),
+                                                           np.arange(LO[1], HI[1] + 1e-9, 0.2), indexing="ij"),
+                                                axis=-1).reshape(-1, 2) - np.array([2.6, 1.1]), axis=1))
+    assert scores[corner] < 0.0              # staying in the corner: the person reaches it
+
+
+def _with_refuge(cfg: PlannerConfig, **kw: object) -> PlannerConfig:
+    return cfg.replace(refuge={**cfg.refuge.model_dump(), "enabled": True, **kw})
+
+
+def test_the_planner_flies_to_the_refuge_while_threatened_and_back_to_the_goal_after(small_config, vehicle) -> None:
+    pl = Planner(_with_refuge(small_config, lookahead_s=3.0), vehicle, progress=False)
+    x = model.hover_state((1.5, 0.9, 1.2))
+    goal = (1.5, 0.9, 1.2)  # hovering at the goal; a person walks along y = 0.9 at it from 3 m away
+    walker = person("w", -1.5, 0.9, vx=1.0)
+    r = pl.solve(x, goal, [walker])
+    assert "refuge" in r.message and r.status.fresh
+    pl_off = Planner(small_config.replace(refuge={"enabled": False}), vehicle, progress=False)
+    r_off = pl_off.solve(x, goal, [walker])
+    assert "refuge" not in r_off.message
+    # already moving off the walker's line, where without the refuge the plan holds at the goal
+    assert r.x_traj[-1, 7] < 0.9 - 0.1 and abs(r_off.x_traj[-1, 7] - 0.9) < 0.05
+    gone = person("w", -1.5, 0.9, vx=-1.0)  # walking away: no threat, the goal again
+    r2 = pl.solve(x, goal, [gone])
+    assert "refuge" not in r2.message
+
+
+def test_clearance_beyond_enough_counts_no_more_so_the_refuge_stays_near_the_goal() -> None:
+    p, goal = np.array([1.5, 0.9]), np.array([1.5, 0.9])
+    walker = person("w", -1.5, 0.9, vx=1.0)
+    far, s_far, _ = best_refuge(p, goal, [walker], [0.78], _cv, LO, HI, 3.0, 0.2, 1.0)
+    near, s_near, scores = best_refuge(p, goal, [walker], [0.78], _cv, LO, HI, 3.0, 0.2, 1.0, enough_m=0.6)
+    assert s_far > s_near >= 0.6 - 0.025                      # enough, if not the most
+    assert np.linalg.norm(near - goal) < np.linalg.norm(far - goal) - 0.5
+    xs, ys = np.arange(LO[0], HI[0] + 1e-9, 0.2), np.arange(LO[1], HI[1] + 1e-9, 0.2)
+    cand = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+    ok = scores >= 0.6 - 0.025
+    assert np.linalg.norm(near - goal) <= np.linalg.norm(cand[ok] - goal, axis=1).min() + 1e-9
