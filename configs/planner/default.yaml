@@ -52,7 +52,7 @@ refuge:                     # ours: when a person walks at the vehicle, steer fo
   lookahead_s: 3.0          # people predicted this far ahead [s] (the NMPC sees 0.9 s)
   threat_m: 0.5             # a person whose predicted S_o comes this near the vehicle held still is a threat [m]
   min_speed_m_s: 0.2        # slower people are no threat
-  grid_m: 0.2               # candidate refuges every 0.2 m ...
+  grid_m: 0.25              # candidate refuges every 0.25 m ...
   wall_margin_m: 0.4        # ... at least 0.4 m off the side walls
   speed_m_s: 1.0            # the assumed flight speed to a refuge [m/s]
   enough_m: 0.4             # clearance beyond this counts no more: then the refuge nearest the goal

@@ -140,7 +140,7 @@ class Refuge(StrictModel):
     threat_m: float = Field(default=0.5, ge=0, description="a person whose predicted S_o comes this near the "
                             "vehicle held still (horizontally) is a threat [m]")
     min_speed_m_s: float = Field(default=0.2, ge=0, description="slower people are no threat")
-    grid_m: float = Field(default=0.2, gt=0, description="spacing of the candidate refuges [m]")
+    grid_m: float = Field(default=0.25, gt=0, description="spacing of the candidate refuges [m]")
     wall_margin_m: float = Field(default=0.4, ge=0, description="candidates keep this far off the side walls [m]")
     speed_m_s: float = Field(default=1.0, gt=0, description="the assumed flight speed to a refuge [m/s]")
     enough_m: float = Field(default=0.4, gt=0, description="clearance beyond this counts no more: of the "

@@ -59,7 +59,7 @@ def threats(p_xy: np.ndarray, people: Sequence[ObstacleEstimate], axes_xy: Seque
 
 def path_scores(p_xy: np.ndarray, cand: np.ndarray, people: Sequence[ObstacleEstimate], axes_xy: Sequence[float],
                 predict: Callable[[ObstacleEstimate, np.ndarray], np.ndarray], lookahead_s: float, speed_m_s: float,
-                step_s: float = 0.1) -> np.ndarray:
+                step_s: float = 0.2) -> np.ndarray:
     """(M,) the smallest predicted clearance to any person's S_o (horizontal) [m] of flying from ``p_xy`` to
     each candidate (M, 2) in a straight line at ``speed_m_s`` and staying there, over the look-ahead."""
     t = np.arange(0.0, lookahead_s + 1e-9, step_s)                              # (K,)
@@ -69,7 +69,8 @@ def path_scores(p_xy: np.ndarray, cand: np.ndarray, people: Sequence[ObstacleEst
     score = np.full(len(cand), np.inf)
     for ob, a in zip(people, axes_xy, strict=True):
         c = predict(ob, t)[:2].T                                                # (K, 2)
-        score = np.minimum(score, (np.linalg.norm(path - c[None], axis=2) - a).min(axis=1))
+        d2 = np.einsum("mkj,mkj->mk", path - c[None], path - c[None]).min(axis=1)  # nearest over time, squared
+        score = np.minimum(score, np.sqrt(d2) - a)
     return score
 
 
