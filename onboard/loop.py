@@ -358,7 +358,8 @@ class Onboard:
         decision = self.fsm.update(inputs)
         for e in decision.events:
             self._event(e)
-        if decision.state is FlightState.HOVER and prev_state is not FlightState.HOVER and est is not None:
+        if decision.state is FlightState.HOVER and prev_state is not FlightState.HOVER and est is not None \
+                and not (prev_state is FlightState.RETURN and self.hold_point is not None):  # that one is inside
             self.hold_point = self.goal.copy() if (self.goal is not None and goal_reached) \
                 else est.pos_enu_m.copy()
         if decision.state is FlightState.RETURN and prev_state is not FlightState.RETURN and est is not None:

@@ -27,7 +27,7 @@ no size, SEED-NOTES), so a person standing on the floor has its centre at z = 0.
   vehicle's bodies (``world.step(dt, avoid=[p_quad, p_payload])``) nearer than that, horizontally, from its
   centre and not behind it: it turns away (its desired direction is the target's less twice the closeness
   ``w = 1 - d / keep_away_m`` times the unit vector to the body) and slows to ``(1 - w)`` of its pace, as
-  people give a drone room.
+  people give a drone room; a waypoint that close to the vehicle is given up for another.
 
 Reproducible: each obstacle draws from its own generator seeded by (world seed, obstacle name), so adding
 a static obstacle does not change how the others walk. Config objects are pydantic (``StrictModel``)::
@@ -389,8 +389,10 @@ class World:
                 psi = float(np.arctan2(d[1], d[0]))
             err = float(np.angle(np.exp(1j * (np.arctan2(d[1], d[0]) - psi))))
             r_turn = pace / w_max if w_max > 0 else 0.0
-            if dist < self.ARRIVE_M or (abs(err) > np.pi / 2 and dist < 2.0 * r_turn):
-                m.target = self._random_target(m)
+            near_vehicle = s.keep_away_m > 0 and any(
+                float(np.linalg.norm(m.target[:2] - b)) < s.keep_away_m for b in self._avoid)
+            if dist < self.ARRIVE_M or (abs(err) > np.pi / 2 and dist < 2.0 * r_turn) or near_vehicle:
+                m.target = self._random_target(m)  # (one beside the vehicle is given up: it would be circled)
                 continue
             want = m.speed
             if s.keep_away_m > 0 and self._avoid:

@@ -40,7 +40,8 @@ def flatten(run: dict[str, Any], metrics: dict[str, Any], ev: dict[str, Any]) ->
         "outcome": outcome, "completed": outcome == "completed",
         "reached_goal": bool(metrics.get("reached_goal")), "time_to_goal_s": _num(metrics.get("time_to_goal_s")),
         "time_to_goal_from_start_s": _num(ev.get("time_to_goal_from_start_s")),
-        "collisions": int(metrics.get("collisions") or 0),
+        # None: unknown (the run wrote no truth record); counted as collided by collided()
+        "collisions": None if metrics.get("collisions") is None else int(metrics["collisions"]),
         "workspace_breaches": int(metrics.get("workspace_breaches") or 0),
         "workspace_exits": int(ev.get("workspace_exits") or 0),
         "min_clearance_people_m": people, "min_clearance_static_m": static,
@@ -128,13 +129,18 @@ def _sort_key(values: dict[str, Any]) -> tuple[Any, ...]:
                  for v in values.values())
 
 
+def collided(row: dict[str, Any]) -> bool:
+    """The run touched something, or cannot say it did not (no truth record)."""
+    return row.get("collisions") is None or row["collisions"] > 0
+
+
 def summarise(g: Group) -> dict[str, Any]:
     """The standard statistics of one group (JSON-ready)."""
     return {
         "case": g.case, "variant": g.variant, **g.values, "runs": g.n,
         "completed": g.count("completed"), "reached": g.count("reached_goal"),
         "aborted": sum(str(r["outcome"]).startswith("aborted") for r in g.rows),
-        "runs_with_collision": sum(r["collisions"] > 0 for r in g.rows),
+        "runs_with_collision": sum(collided(r) for r in g.rows),
         "collisions": g.total("collisions"),
         "runs_with_workspace_exit": sum(r["workspace_exits"] > 0 for r in g.rows),
         "workspace_breaches": g.total("workspace_breaches"),

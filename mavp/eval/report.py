@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from mavp.eval import figures, thesis
-from mavp.eval.aggregate import Group, fmt, group_rows, load_rows, markdown_table, summarise
+from mavp.eval.aggregate import Group, collided, fmt, group_rows, load_rows, markdown_table, summarise
 from mavp.eval.campaign import Campaign
 from mavp.eval.thesis import Verdict
 
@@ -38,7 +38,7 @@ def _no_violation(groups: Sequence[Group], what: str) -> list[Verdict]:
         if not gs:
             continue
         n = sum(g.n for g in gs)
-        col = sum(sum(r["collisions"] > 0 for r in g.rows) for g in gs)
+        col = sum(sum(collided(r) for r in g.rows) for g in gs)
         ws = sum(sum(r["workspace_exits"] > 0 for r in g.rows) for g in gs)
         out.append(Verdict(f"{what}, {variant}: no collision, no workspace breach",
                            f"{col}/{n} runs collided, {ws}/{n} left the workspace", col == 0 and ws == 0))
@@ -94,7 +94,7 @@ def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
                      "offline": off_mean, "ttg": ttg,
                      "total": (ttg or 0.0) + (off_mean or 0.0) if ttg is not None else None,
                      "th_off": th.get("offline_s"), "th_ttg": th.get("time_to_goal_s"),
-                     "collided": sum(r["collisions"] > 0 for r in g.rows)})
+                     "collided": sum(collided(r) for r in g.rows)})
         if method == "nmpc" and th:
             ok = ttg is not None and g.count("reached_goal") == g.n and ttg <= float(th["time_to_goal_s"])
             vs.append(Verdict(f"Table IV NMPC {task} ({g.variant}) <= {th['time_to_goal_s']} s",
@@ -121,7 +121,7 @@ def _study_v_c(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
     text: list[str] = []
     vs: list[Verdict] = []
     for g in groups:
-        stable = g.count("reached_goal") == g.n and all(r["collisions"] == 0 for r in g.rows)
+        stable = g.count("reached_goal") == g.n and not any(collided(r) for r in g.rows)
         rows.append({"dt": g.values.get("dt_s"), "lag": g.values.get("lag_s"), "variant": g.variant, "runs": g.n,
                      "reached": g.count("reached_goal"), "stable": stable, "ttg": g.mean("time_to_goal_s"),
                      "dist": g.max("final_distance_m"), "swing": g.max("swing_max_deg"),
@@ -189,7 +189,7 @@ def _study_vi_b1(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
         task = str(g.values.get("task"))
         rows.append({"task": task, "variant": g.variant, "runs": g.n, "ours": g.min("min_ellipsoid_distance_m"),
                      "thesis": thesis.CROSSING_MIN_SEPARATION_M.get(task),
-                     "collided": sum(r["collisions"] > 0 for r in g.rows),
+                     "collided": sum(collided(r) for r in g.rows),
                      "exits": sum(r["workspace_exits"] > 0 for r in g.rows), "ttg": g.mean("time_to_goal_s")})
     table = markdown_table(rows, (("task", "task"), ("variant", "plant"), ("runs", "runs"),
                                   ("ours", "min dist. to S_o, ours [m]"), ("thesis", "thesis [m]"),
@@ -208,7 +208,7 @@ def _study_vi_b2(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
         lm = sum(loops) / len(loops) if loops else None
         sm = sum(solves) / len(solves) if solves else None
         rows.append({"variant": g.variant, "runs": g.n, "mission": g.min("mission_s"), "d": d,
-                     "collided": sum(r["collisions"] > 0 for r in g.rows), "loop": lm, "solve": sm,
+                     "collided": sum(collided(r) for r in g.rows), "loop": lm, "solve": sm,
                      "th_d": thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M, "th_loop": thesis.LOOP_MEAN_MS,
                      "th_solve": thesis.SOLVE_MEAN_MS_N18_2OBS})
         vs.append(Verdict(f"{g.variant}: min separation from the collision limit >= "

@@ -120,7 +120,7 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
         "walkers_keep_away_m": walkers_keep_away_m,
         "goals_sent": sent, "goals_accepted": accepted,
         "collisions": m["collisions"], "workspace_breaches": m["workspace_breaches"],
-        "min_clearance_m": m["min_clearance_m"], "outcome": outcome,
+        "min_clearance_m": m["min_clearance_m"], "outcome": m["outcome"],
         "rss_mb": {"warm": rss_warm, "end": rss_end, "growth_pct": growth, "samples": len(rss)},
         "cycles": cycles, "deadline_misses": misses,
         "deadline_miss_pct": 100.0 * misses / cycles if cycles else None,

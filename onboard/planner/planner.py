@@ -157,12 +157,14 @@ class Planner:
             start = self._start
         self._goal = goal
         real_goal, own_weights = goal, weights
-        ahead_note = self._detour_ahead(x0, goal, obstacles) if self._detour is None else ""
-        goal, start = self._nav_goal(x0, goal, start, obstacles)
-        refuge_note = ""
-        if self.config.refuge.enabled and self._detour is None:
-            goal, start, refuge_note = self._refuge_goal(x0, goal, start, obstacles)
-            ahead_note += refuge_note
+        refuged = self._refuge_goal(x0, goal, obstacles) if self.config.refuge.enabled else None
+        if refuged is not None:  # a person walking at the vehicle comes before any detour round structure
+            self._detour = None
+            goal, start, ahead_note = refuged
+        else:
+            self._refuge = None
+            ahead_note = self._detour_ahead(x0, goal, obstacles) if self._detour is None else ""
+            goal, start = self._nav_goal(x0, goal, start, obstacles)
         if self._detour is not None:  # through a chosen gap: the field's basin is what held the plan back
             w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
             weights = {**(weights or {}), "potential_field": w_pf * self.config.deadlock.detour_field_scale,
@@ -344,35 +346,42 @@ class Planner:
         self._detour = (point, began, cycles_left - 1, for_goal, blocker)
         return point, began
 
-    def _refuge_goal(self, x0: np.ndarray, goal: np.ndarray, start: np.ndarray,
-                     obstacles: Sequence[ObstacleEstimate]) -> tuple[np.ndarray, np.ndarray, str]:
-        """The goal and p_start for this cycle with a refuge from people walking at the vehicle
-        (:mod:`onboard.planner.refuge`), and a note for the plan's message ("" without a refuge)."""
-        rc, ws = self.config.refuge, self.config.workspace
-        people = [o for o in obstacles if o.kind != "static"]
-        axes = [float(np.max(ellipsoid_axes_from_cuboid(o.size_m, self.config.obstacles.buffer_for(o.kind))[:2]))
-                for o in people]
+    def _refuge_goal(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate]
+                     ) -> tuple[np.ndarray, np.ndarray, str] | None:
+        """(target, p_start, note) while a refuge from people walking at the vehicle is taken
+        (:mod:`onboard.planner.refuge`), else None. Taken when flying for the goal is predicted to keep less
+        clearance (counted up to ``enough_m``) than the best refuge by ``switch_gain_m``; left when it keeps
+        as much as the refuge held (a band, so the target does not flip between the two every cycle)."""
+        rc, ws, oc = self.config.refuge, self.config.workspace, self.config.obstacles
         p = x0[POS][:2]
-        who = refuge.threats(p, people, axes, self.problem.predict, rc.lookahead_s, rc.threat_m, rc.min_speed_m_s)
+        scored, axes = [], []
+        for o in obstacles:  # people, and structure that nothing passes over or under
+            ax = ellipsoid_axes_from_cuboid(o.size_m, oc.buffer_for(o.kind))
+            if o.kind != "static" or self.problem.blocks_height(float(o.center_enu_m[2]), float(ax[2])):
+                scored.append(o)
+                axes.append(ax[:2])
+        people = [(o, a) for o, a in zip(scored, axes, strict=True) if o.kind != "static"]
+        who = refuge.threats(p, [o for o, _ in people], [a for _, a in people], self.problem.predict,
+                             rc.lookahead_s, rc.threat_m, rc.min_speed_m_s)
         if not who:
             self._refuge = None
-            return goal, start, ""
+            return None
         lo = np.asarray(ws.min_enu_m[:2], float) + rc.wall_margin_m
         hi = np.asarray(ws.max_enu_m[:2], float) - rc.wall_margin_m
-        point, score, _ = refuge.best_refuge(p, goal[:2], people, axes, self.problem.predict, lo, hi,
-                                             rc.lookahead_s, rc.grid_m, rc.speed_m_s, rc.enough_m)
-        to_goal, kept = refuge.path_scores(
-            p, np.stack([goal[:2], self._refuge[0].point_xy if self._refuge is not None else goal[:2]]), people,
-            axes, self.problem.predict, rc.lookahead_s, rc.speed_m_s)
-        if min(float(to_goal), rc.enough_m) >= min(score, rc.enough_m) - rc.switch_gain_m:
-            self._refuge = None  # the way to the goal is as good as any refuge
-            return goal, start, ""
-        if self._refuge is not None:
-            old, began = self._refuge
-            if min(score, rc.enough_m) <= min(float(kept), rc.enough_m) + rc.switch_gain_m:
-                point, score, began = old.point_xy, kept, began
-            else:
-                began = x0[POS].copy()
+        point, score, _, _ = refuge.best_refuge(p, goal[:2], scored, axes, self.problem.predict, lo, hi,
+                                                rc.lookahead_s, rc.grid_m, rc.speed_m_s, rc.enough_m)
+        old = self._refuge
+        to_goal, kept = (float(v) for v in refuge.path_scores(
+            p, np.stack([goal[:2], old[0].point_xy if old is not None else goal[:2]]), scored, axes,
+            self.problem.predict, rc.lookahead_s, rc.speed_m_s))
+        cap = rc.enough_m
+        if old is None and min(to_goal, cap) >= min(score, cap) - rc.switch_gain_m:
+            return None  # the way to the goal is as good as any refuge
+        if old is not None and min(to_goal, cap) >= min(kept, cap):
+            self._refuge = None  # the way to the goal is as good as the refuge again
+            return None
+        if old is not None and min(score, cap) <= min(kept, cap) + rc.switch_gain_m:
+            point, score, began = old[0].point_xy, kept, old[1]
         else:
             began = x0[POS].copy()
         self._refuge = (refuge.Refuge(point, score, who[0]), began)

@@ -66,7 +66,6 @@ class Command(StrEnum):
     ARM = "arm"
     TAKEOFF = "takeoff"
     HOLD = "hold"
-    RETURN = "return"      # outside the geofence: back to the nearest point inside, then HOVER
     LAND = "land"
     RESUME = "resume"
 
@@ -129,6 +128,7 @@ class FlightStateMachine:
     _link_lost: bool = False
     _operator_hold: bool = False
     _takeoff_requested: bool = False
+    _return_since_s: float | None = None
     events_log: list[tuple[float, str]] = field(default_factory=list)
 
     def _go(self, t: float, new: FlightState, why: str, events: list[str]) -> None:
@@ -170,22 +170,26 @@ class FlightStateMachine:
         self._link_lost = lost
 
         if self.state in airborne_states:
+            out = i.outside_workspace_m
+            breach = out > cfg.geofence_margin_m
+            far = out > max(cfg.geofence_land_margin_m, cfg.geofence_margin_m)
+            if out <= 0.0:
+                self._return_since_s = None  # back inside: a later breach gets the whole geofence_return_s
             if i.battery_low:
                 self._go(i.t_s, FlightState.LAND, "battery low", ev)
-            elif i.outside_workspace_m > max(cfg.geofence_land_margin_m, cfg.geofence_margin_m) or (
-                    i.outside_workspace_m > cfg.geofence_margin_m and cfg.geofence_action == "land"):
-                self._go(i.t_s, FlightState.LAND, f"geofence breached by {i.outside_workspace_m:.2f} m", ev)
-            elif self.state is FlightState.RETURN and i.t_s - self._entered_s > cfg.geofence_return_s:
-                self._go(i.t_s, FlightState.LAND, f"not back inside the geofence after {cfg.geofence_return_s:g} s",
-                         ev)
-            elif i.outside_workspace_m > cfg.geofence_margin_m and self.state is not FlightState.TAKEOFF \
-                    and self.state is not FlightState.RETURN:
-                self._go(i.t_s, FlightState.RETURN,
-                         f"geofence breached by {i.outside_workspace_m:.2f} m: returning inside", ev)
+            elif far or (breach and (cfg.geofence_action == "land" or self.state is FlightState.TAKEOFF)):
+                self._go(i.t_s, FlightState.LAND, f"geofence breached by {out:.2f} m", ev)
             elif i.mocap_age_s > cfg.mocap_land_after_s:
                 self._go(i.t_s, FlightState.LAND, f"mocap stale {i.mocap_age_s:.2f} s", ev)
             elif i.command is Command.LAND:
                 self._go(i.t_s, FlightState.LAND, "operator land", ev)
+            elif self._return_since_s is not None and i.t_s - self._return_since_s > cfg.geofence_return_s:
+                self._go(i.t_s, FlightState.LAND, f"not back inside the geofence after {cfg.geofence_return_s:g} s",
+                         ev)
+            elif breach and self.state in (FlightState.HOVER, FlightState.NMPC):
+                if self._return_since_s is None:  # the clock runs from the first breach until back inside
+                    self._return_since_s = i.t_s
+                self._go(i.t_s, FlightState.RETURN, f"geofence breached by {out:.2f} m: returning inside", ev)
 
         s = self.state
         cmd = i.command
@@ -240,7 +244,8 @@ class FlightStateMachine:
         s = self.state
         if cmd is Command.HOLD:
             self._operator_hold = True
-            self._go(i.t_s, FlightState.HOVER, "operator hold", ev)
+            if self.state is not FlightState.RETURN:  # a return finishes first, then the hold applies
+                self._go(i.t_s, FlightState.HOVER, "operator hold", ev)
         elif cmd is Command.RESUME:
             self._operator_hold = False
         mocap_stale = i.mocap_age_s > cfg.mocap_hold_after_s

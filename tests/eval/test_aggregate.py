@@ -118,3 +118,13 @@ def test_derive_finds_passes_swing_and_the_closest_approach_to_a_walker() -> Non
     # walker 1.5 m to the side; its S_o has semi-axis sqrt(3)/2 * 0.5 + 0.2 in y; the quad is at its height
     expected = 1.5 - (np.sqrt(3) / 2 * 0.5 + 0.2)
     assert ev["min_ellipsoid_distance_m"] == pytest.approx(expected, abs=2e-3)
+
+
+def test_a_run_without_a_truth_record_counts_as_collided_not_as_clean(tmp_path: Path) -> None:
+    _write_run(tmp_path, "N=18", {"N": 18}, "nominal", 0, 3.0, collisions=None,  # type: ignore[arg-type]
+               extra={"outcome": "aborted: the simulator wrote no truth record (bridge exit code -9)"})
+    _write_run(tmp_path, "N=18", {"N": 18}, "nominal", 1, 3.0)
+    (g,) = group_rows(load_rows(tmp_path), ["N"])
+    assert [r["collisions"] for r in sorted(g.rows, key=lambda r: r["seed"])] == [None, 0]
+    s = summarise(g)
+    assert s["runs_with_collision"] == 1 and s["aborted"] == 1

@@ -12,6 +12,7 @@ from onboard.planner.refuge import best_refuge, threats
 from .conftest import person
 
 LO, HI = np.array([-2.6, -1.1]), np.array([2.6, 1.1])  # the default workspace less the 0.4 m wall margin
+AB = np.array([0.78, 0.78])  # a person's S_o, horizontal semi-axes (beta_o 0.35)
 
 
 def _cv(ob, t):  # straight-on constant velocity (no walls)
@@ -21,21 +22,20 @@ def _cv(ob, t):  # straight-on constant velocity (no walls)
 def test_a_person_walking_at_the_vehicle_is_a_threat_one_walking_away_or_standing_is_not() -> None:
     p = np.array([0.0, 0.0])
     at, away, still = person("at", -2.0, 0.0, vx=1.0), person("away", -1.5, 0.0, vx=-1.0), person("still", 0, 1.2)
-    assert threats(p, [at, away, still], [0.78] * 3, _cv, 2.0, 0.5, 0.2) == ["at"]
-    assert threats(p, [at], [0.78], _cv, 0.5, 0.5, 0.2) == []  # not within the look-ahead
+    assert threats(p, [at, away, still], [AB] * 3, _cv, 2.0, 0.5, 0.2) == ["at"]
+    assert threats(p, [at], [AB], _cv, 0.5, 0.5, 0.2) == []  # not within the look-ahead
 
 
 def test_the_refuge_is_off_the_persons_path_and_out_of_the_corner_it_walks_into() -> None:
     # the vehicle near the north-east corner, a person walking at it from the west along the wall
     p = np.array([2.2, 0.9])
     walker = person("w", 0.2, 0.9, vx=1.0)
-    point, score, scores = best_refuge(p, np.array([2.4, 1.0]), [walker], [0.78], _cv, LO, HI, 3.0, 0.2, 1.0)
+    point, score, cand, scores = best_refuge(p, np.array([2.4, 1.0]), [walker], [AB], _cv, LO, HI, 3.0, 0.2, 1.0)
     assert score > 0.3                       # a place that keeps clear of the person's S_o, with room to spare
     assert point[1] < 0.0                    # across the room from the person's line (y = 0.9)
     assert score > np.median(scores) + 0.2   # and much better than a typical candidate
-    corner = np.argmin(np.linalg.norm(np.stack(np.meshgrid(np.arange(LO[0], HI[0] + 1e-9, 0.2),
-                                                           np.arange(LO[1], HI[1] + 1e-9, 0.2), indexing="ij"),
-                                                axis=-1).reshape(-1, 2) - np.array([2.6, 1.1]), axis=1))
+    assert np.all(np.linalg.norm(cand - p, axis=1) <= 3.0 + 1e-9)  # within reach in the look-ahead
+    corner = np.argmin(np.linalg.norm(cand - np.array([2.6, 1.1]), axis=1))
     assert scores[corner] < 0.0              # staying in the corner: the person reaches it
 
 
@@ -63,11 +63,29 @@ def test_the_planner_flies_to_the_refuge_while_threatened_and_back_to_the_goal_a
 def test_clearance_beyond_enough_counts_no_more_so_the_refuge_stays_near_the_goal() -> None:
     p, goal = np.array([1.5, 0.9]), np.array([1.5, 0.9])
     walker = person("w", -1.5, 0.9, vx=1.0)
-    far, s_far, _ = best_refuge(p, goal, [walker], [0.78], _cv, LO, HI, 3.0, 0.2, 1.0)
-    near, s_near, scores = best_refuge(p, goal, [walker], [0.78], _cv, LO, HI, 3.0, 0.2, 1.0, enough_m=0.6)
+    far, s_far, _, _ = best_refuge(p, goal, [walker], [AB], _cv, LO, HI, 3.0, 0.2, 1.0)
+    near, s_near, cand, scores = best_refuge(p, goal, [walker], [AB], _cv, LO, HI, 3.0, 0.2, 1.0, enough_m=0.6)
     assert s_far > s_near >= 0.6 - 0.025                      # enough, if not the most
     assert np.linalg.norm(near - goal) < np.linalg.norm(far - goal) - 0.5
-    xs, ys = np.arange(LO[0], HI[0] + 1e-9, 0.2), np.arange(LO[1], HI[1] + 1e-9, 0.2)
-    cand = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
     ok = scores >= 0.6 - 0.025
     assert np.linalg.norm(near - goal) <= np.linalg.norm(cand[ok] - goal, axis=1).min() + 1e-9
+
+
+def test_a_workspace_too_narrow_for_the_wall_margin_still_gives_a_refuge_and_a_pillar_is_scored(small_config,
+                                                                                               vehicle) -> None:
+    from onboard.planner.refuge import candidates
+    one = candidates(np.array([0.0, 0.0]), np.array([-2.6, 0.3]), np.array([2.6, -0.3]), 0.25, 3.0)
+    assert len(one) > 0 and np.allclose(one[:, 1], 0.0)  # lo > hi in y: the middle line
+    far = candidates(np.array([10.0, 0.0]), LO, HI, 0.25, 1.0)
+    assert far.shape == (1, 2) and np.allclose(far, [2.6, 0.0])  # nothing in reach: the nearest point
+    narrow = small_config.replace(workspace={"min_enu_m": [-3.0, -0.35, 0.0], "max_enu_m": [3.0, 0.35, 2.6]})
+    pl = Planner(_with_refuge(narrow), vehicle, progress=False)
+    r = pl.solve(model.hover_state((1.5, 0.0, 1.2)), (1.5, 0.0, 1.2), [person("w", -1.5, 0.0, vx=1.0)])
+    assert r.status.fresh  # no crash on an empty grid
+    from onboard.planner.types import ObstacleEstimate
+    walker, here = person("w", -1.5, 0.9, vx=1.0), np.array([1.5, 0.9])
+    free = best_refuge(here, here, [walker], [AB], _cv, LO, HI, 3.0, 0.2, 1.0)[0]
+    pillar = ObstacleEstimate("pillar", np.r_[free, 1.3], np.zeros(3), np.array([0.3, 0.3, 2.6]), "static")
+    moved, score, _, _ = best_refuge(here, here, [walker, pillar], [AB, np.array([0.46, 0.46])], _cv, LO, HI,
+                                     3.0, 0.2, 1.0)
+    assert score > 0.3 and float(np.linalg.norm((moved - free) / 0.46)) > 1.0 + 0.3  # clear of the pillar

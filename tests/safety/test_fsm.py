@@ -169,3 +169,50 @@ def test_a_restarted_onboard_process_takes_over_an_airborne_vehicle_and_holds_po
         inputs = {"t_s": 30.0, "armed": True, "landed": False, "altitude_m": 1.2, **change}
         d = fsm.update(replace(BASE, **inputs))
         assert d.state is FlightState.IDLE and d.setpoint is SetpointSource.NONE
+
+
+def test_outside_the_geofence_stale_mocap_a_failing_planner_and_an_operator_land_still_land() -> None:
+    for change, by in (({"mocap_age_s": 1.5}, "mocap stale"), ({"command": Command.LAND}, "operator land")):
+        fsm = FlightStateMachine()
+        t = _fly_to_hover(fsm)
+        air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True, outside_workspace_m=0.4)
+        d = fsm.update(replace(air, t_s=t + 0.1, **change))
+        assert d.state is FlightState.LAND and by in " ".join(d.events), change
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True, outside_workspace_m=0.4)
+    assert fsm.update(replace(air, t_s=t + 0.1)).state is FlightState.RETURN
+    states = [fsm.update(replace(air, t_s=t + 0.15 + 0.05 * k, planner_failures=10)).state for k in range(60)]
+    assert FlightState.HOLD in states and states[-1] is FlightState.LAND  # held level, then landed, no flapping
+    assert FlightState.RETURN not in states[states.index(FlightState.HOLD):]
+
+
+def test_an_operator_hold_lets_a_return_finish_and_then_holds_there() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True)
+    assert fsm.update(replace(air, t_s=t + 0.1, outside_workspace_m=0.4)).state is FlightState.RETURN
+    d = fsm.update(replace(air, t_s=t + 0.2, outside_workspace_m=0.35, command=Command.HOLD))
+    assert d.state is FlightState.RETURN
+    d = fsm.update(replace(air, t_s=t + 1.0, outside_workspace_m=0.0))
+    assert d.state is FlightState.HOVER  # inside: the operator's hold, not the goal
+    assert fsm.update(replace(air, t_s=t + 1.1)).state is FlightState.HOVER
+
+
+def test_the_return_clock_is_not_reset_by_leaving_and_reentering_return() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm)
+    air = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True, outside_workspace_m=0.4)
+    assert fsm.update(replace(air, t_s=t + 0.1)).state is FlightState.RETURN
+    fsm.update(replace(air, t_s=t + 2.0, mocap_age_s=0.5))        # HOLD on stale mocap, still outside
+    assert fsm.update(replace(air, t_s=t + 2.1)).state is FlightState.NMPC    # recovered, the goal ...
+    assert fsm.update(replace(air, t_s=t + 2.15)).state is FlightState.RETURN  # ... and returning again
+    assert fsm.update(replace(air, t_s=t + 5.2)).state is FlightState.LAND     # 5 s since the first breach
+
+
+def test_a_take_off_outside_the_geofence_lands() -> None:
+    fsm = FlightStateMachine()
+    fsm.update(replace(BASE, command=Command.TAKEOFF))
+    fsm.update(replace(BASE, t_s=0.1, armed=True))
+    d = fsm.update(replace(BASE, t_s=0.5, armed=True, landed=False, altitude_m=0.5, outside_workspace_m=0.4))
+    assert d.state is FlightState.LAND

@@ -176,3 +176,18 @@ def test_a_walker_that_keeps_away_gives_the_vehicle_room_and_an_oblivious_one_wa
     assert _walker_heading_at_a_hovering_vehicle(1.0) > 0.45   # turned away and slowed down
     with pytest.raises(ValidationError, match="keep_away_m needs"):
         ObstacleSpec(name="w", kind="random_walk", relax_s=0.0, keep_away_m=1.0)
+
+
+def test_walkers_that_keep_away_do_not_crowd_a_hovering_vehicle() -> None:
+    specs = [ObstacleSpec(name=f"person{i}", kind="random_walk", keep_away_m=1.5) for i in range(4)]
+    oblivious = [ObstacleSpec(name=f"person{i}", kind="random_walk") for i in range(4)]
+    vehicle, payload = np.array([0.0, 0.0, 1.4]), np.array([0.0, 0.0, 0.63])
+    share = {}
+    for label, sp in (("aware", specs), ("oblivious", oblivious)):
+        world, near = World(sp, Workspace(), seed=2), 0
+        for _ in range(1200):  # 60 s
+            world.step(0.05, avoid=(vehicle, payload))
+            near += sum(float(np.linalg.norm(o.center_enu_m[:2] - vehicle[:2])) < 1.0 for o in world.obstacles)
+        share[label] = near / (1200 * 4)
+    # the random-waypoint walk crosses the room's middle often: a third of the time within 1 m of the vehicle
+    assert share["oblivious"] > 0.2 and share["aware"] < 0.1 * share["oblivious"], share
