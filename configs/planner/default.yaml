@@ -32,7 +32,7 @@ obstacles:
   slots: 8                  # fixed slot count: the problem never changes shape (V-A2 used up to 8)
   detection_range_m: 3.5    # Table II
   buffer_m: 0.2             # beta_o (> quadrotor radius 0.15 m, payload 0.089 m; vehicles/bebop2.yaml)
-  person_buffer_m: 0.35     # ours: beta_o for people (kind person/moving); null: buffer_m
+  person_buffer_m: null     # ours: beta_o for people (kind person/moving), e.g. 0.35; null: buffer_m (thesis)
   static_buffer_m: null     # ours: beta_o for static structure (kind static); null: buffer_m
   expanded_buffer_m: 1.0    # beta_e of the potential field ellipsoid S_e
   cable_buffer_m: 0.0       # the cable has negligible cross-section (II-D.3)
@@ -48,7 +48,7 @@ steering:
   range_m: 3.5
   speed_eps_m_s: 0.1        # smoothing of the velocity heading at v = 0 (ours)
 refuge:                     # ours: when a person walks at the vehicle, steer for the roomiest reachable spot
-  enabled: true             # (onboard/planner/refuge.py); false: the thesis
+  enabled: false            # (onboard/planner/refuge.py); off: the thesis (true: see README)
   lookahead_s: 3.0          # people predicted this far ahead [s] (the NMPC sees 0.9 s)
   threat_m: 0.5             # a person whose predicted S_o comes this near the vehicle held still is a threat [m]
   min_speed_m_s: 0.2        # slower people are no threat

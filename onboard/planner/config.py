@@ -87,7 +87,7 @@ class Obstacles(StrictModel):
     detection_range_m: float = Field(default=3.5, gt=0, description="obstacles farther are dropped")
     buffer_m: float = Field(default=0.2, ge=0, description="beta_o of S_o (> body radius r_c)")
     person_buffer_m: float | None = Field(
-        default=0.35, ge=0, description="ours: beta_o for people (kind person or moving), who turn and speed up "
+        default=None, ge=0, description="ours: beta_o for people (kind person or moving), who turn and speed up "
         "where the constant-velocity prediction says not; null: buffer_m")
     static_buffer_m: float | None = Field(
         default=None, ge=0, description="ours: beta_o for static structure (kind static), surveyed and still; "
@@ -132,10 +132,10 @@ class Steering(StrictModel):
 
 
 class Refuge(StrictModel):
-    """Ours: steer for the roomiest reachable spot when a person walks at the vehicle
-    (:mod:`onboard.planner.refuge`); ``enabled: false`` flies the thesis."""
+    """Ours, off by default: steer for the roomiest reachable spot when a person walks at the vehicle
+    (:mod:`onboard.planner.refuge`); off flies the thesis."""
 
-    enabled: bool = True
+    enabled: bool = False
     lookahead_s: float = Field(default=3.0, gt=0, description="how far ahead people are predicted [s]")
     threat_m: float = Field(default=0.5, ge=0, description="a person whose predicted S_o comes this near the "
                             "vehicle held still (horizontally) is a threat [m]")

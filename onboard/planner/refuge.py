@@ -1,4 +1,4 @@
-"""A refuge from people walking at the vehicle (ours, ``refuge`` in the planner config; on by default).
+"""A refuge from people walking at the vehicle (ours, ``refuge`` in the planner config; off by default).
 
 The NMPC sees 0.9 s ahead (N = 18). A person walking at 1 m/s who will reach a hovering vehicle in 1.5 s is
 beyond that, and when the plan does react, it dodges to the locally best side, which in a small room can

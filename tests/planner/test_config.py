@@ -17,7 +17,7 @@ def test_default_file_carries_the_thesis_table_iii_weights_and_limits() -> None:
     assert cfg.limits.tilt_max_deg == 15.0 and cfg.limits.climb_rate_max_m_s == 1.0
     assert cfg.obstacles.detection_range_m == 3.5
     assert (cfg.obstacles.buffer_m, cfg.obstacles.expanded_buffer_m) == (0.2, 1.0)
-    assert cfg.obstacles.buffer_for("static") == 0.2  # ours: people get a wider one (person_buffer_m)
+    assert cfg.obstacles.buffer_for("static") == cfg.obstacles.buffer_for("person") == 0.2  # thesis: one beta_o
     assert cfg.workspace.min_enu_m == (-3.0, -1.5, 0.0) and cfg.workspace.max_enu_m == (3.0, 1.5, 2.6)
     assert cfg.horizon == 18 and cfg.dt_s == 0.05
     assert cfg == PlannerConfig()  # the file and the schema defaults say the same
