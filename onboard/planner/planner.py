@@ -352,12 +352,12 @@ class Planner:
         (:mod:`onboard.planner.refuge`), else None. Taken when flying for the goal is predicted to keep less
         clearance (counted up to ``enough_m``) than the best refuge by ``switch_gain_m``; left when it keeps
         as much as the refuge held (a band, so the target does not flip between the two every cycle)."""
-        rc, ws, oc = self.config.refuge, self.config.workspace, self.config.obstacles
+        rc, ws = self.config.refuge, self.config.workspace
         p = x0[POS][:2]
         scored, axes = [], []
-        for o in obstacles:  # people, and structure that nothing passes over or under
-            ax = ellipsoid_axes_from_cuboid(o.size_m, oc.buffer_for(o.kind))
-            if o.kind != "static" or self.problem.blocks_height(float(o.center_enu_m[2]), float(ax[2])):
+        for o in obstacles:  # people, and structure that nothing passes over or under (infinite vertical axis)
+            ax = self._collision_axes(o)
+            if o.kind != "static" or np.isinf(ax[2]):
                 scored.append(o)
                 axes.append(ax[:2])
         people = [(o, a) for o, a in zip(scored, axes, strict=True) if o.kind != "static"]
