@@ -150,7 +150,7 @@ def soak(
              "had 1 contact in 30 min (10 at 0), seed 1 had 10")] = None,
     planner_file: Annotated[Path | None, typer.Option(
         "--planner", help="YAML mapping of planner config changes for this flight, as a scenario's planner: "
-                          "block (e.g. obstacles: {buffer_m: 0.35})")] = None,
+                          "block (e.g. configs/planner/people.yaml)")] = None,
     walkers_keep_away: Annotated[float, typer.Option(
         min=0.0, help="people turn away from and slow down for the vehicle nearer than this [m] (the world's "
                       "keep_away_m); 0: they never notice it, the hardest case")] = 0.0,

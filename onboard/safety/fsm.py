@@ -15,7 +15,7 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 | planner failing k times in a row | k = 5 | HOLD; still failing after 2 s -> LAND |
 | ground link lost | > 1.0 s | finish the current goal, then hover (``on_link_loss: hover``) or land (``land``) |
 | outside geofence | workspace + 0.3 m | RETURN: hover at the nearest point 0.3 m inside, then carry on |
-| outside geofence, far or long | workspace + 0.6 m, or RETURN for > 5 s | LAND |
+| outside geofence, far or long | workspace + 0.6 m, or not back inside 5 s after the breach | LAND |
 | autopilot leaves GUIDED/GUIDED_NOGPS | immediately | PILOT: stop the setpoint stream |
 | battery low | (reported by autopilot) | LAND |
 | restarted while airborne in GUIDED | at start | HOVER: hold position where it is |
@@ -84,8 +84,8 @@ class FailsafeConfig(StrictModel):
                               "if that fails) or land where it is")
     geofence_land_margin_m: float = Field(0.6, ge=0, description="distance outside the workspace that lands at "
                                           "once, whatever the action [m]")
-    geofence_return_s: float = Field(5.0, gt=0, description="RETURN longer than this without being back inside "
-                                     "the workspace -> LAND [s]")
+    geofence_return_s: float = Field(5.0, gt=0, description="not back inside the workspace this long after a "
+                                     "breach -> LAND (one clock, whatever the states meanwhile) [s]")
     geofence_return_inset_m: float = Field(0.3, ge=0, description="RETURN aims this far inside the workspace [m]")
     takeoff_altitude_m: float = Field(1.0, gt=0)
     takeoff_done_tolerance_m: float = Field(0.15, gt=0)
