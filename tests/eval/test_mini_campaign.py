@@ -31,14 +31,20 @@ def test_a_two_run_campaign_flies_reports_and_resumes_without_flying_again(tmp_p
         d = out / "runs" / "base" / variant / "seed00"
         m = json.loads((d / "metrics.json").read_text())
         assert m["outcome"] == "completed" and m["collisions"] == 0
-        # the payload hangs at the drawn initial swing when the planner takes over (bridge mission start)
-        ev = json.loads((d / "eval.json").read_text())
+        # the payload hangs at the drawn initial swing at the bridge's mission start (its first
+        # attitude-controlled step); the planner's own start follows the goal's wall-clock arrival, so the
+        # swing has already moved by then and is not compared
+        truth = json.loads((d / "truth.json").read_text())
+        t_start = m["bridge_mission_start_s"]
+        first = next(r for r in truth["trajectory"] if r["t_s"] >= t_start - 1e-9)
+        cable = np.asarray(first["payload_pos_enu_m"]) - np.asarray(first["pos_enu_m"])
+        seen = np.degrees(np.arccos(-cable[2] / np.linalg.norm(cable)))
         theta, phi = m["resolved"]["initial_swing_rad"]
         drawn = np.degrees(np.arccos(np.cos(theta) * np.cos(phi)))
-        s = ev["series"]
-        seen = np.hypot(s["swing_theta_deg"][0], s["swing_phi_deg"][0])
         assert abs(seen - drawn) < 1.0, (seen, drawn)
         assert drawn > 0.5
+        ev = json.loads((d / "eval.json").read_text())
+        assert len(ev["series"]["swing_theta_deg"]) > 10
     mm = json.loads((out / "runs" / "base" / "mismatch" / "seed00" / "run.json").read_text())
     assert mm["scenario"]["fidelity"]["payload_mass_scale"] in (0.8, 1.2)
     again = CliRunner().invoke(_app(), args)
