@@ -89,6 +89,7 @@ class Person:
     name: str
     center_enu_m: tuple[float, float, float]
     size_m: tuple[float, float, float] = DEFAULT_PERSON_SIZE_M
+    kind: str = "person"   # ObstacleEstimate.kind: "static" structure may have its own buffers
 
 
 @dataclass(frozen=True)
@@ -132,8 +133,11 @@ def _box_edges(lo: Sequence[float], hi: Sequence[float]) -> tuple[tuple[float, f
 
 def scene_entities(s: SceneState, beta_o_m: float = BETA_O_M, beta_e_m: float = BETA_E_M,
                    quad_radius_m: float = 0.15, payload_radius_m: float = 0.09,
-                   workspace_enu_m: tuple[Sequence[float], Sequence[float]] | None = None) -> list[Entity]:
-    """The scene's entities (see the module docstring for ids and geometry)."""
+                   workspace_enu_m: tuple[Sequence[float], Sequence[float]] | None = None,
+                   static_betas_m: tuple[float, float] | None = None) -> list[Entity]:
+    """The scene's entities (see the module docstring for ids and geometry). ``static_betas_m``: (beta_o,
+    beta_e) of obstacles of kind "static" (the planner's ``Obstacles.buffer_for/expanded_for``); None: as
+    everyone's."""
     out: list[Entity] = []
     if s.quad_enu_m is not None:
         d = 2.0 * quad_radius_m
@@ -157,7 +161,8 @@ def scene_entities(s: SceneState, beta_o_m: float = BETA_O_M, beta_e_m: float = 
                                                   p.center_enu_m[2] + p.size_m[2] / 2 + 0.15),
                                          rgba=(0.0, 0.0, 0.0, 1.0), text=p.name)),
                           metadata={"size_m": ",".join(f"{v:g}" for v in p.size_m)}))
-        for shell, beta, rgba in (("S_o", beta_o_m, S_O_RGBA), ("S_e", beta_e_m, S_E_RGBA)):
+        b_o, b_e = static_betas_m if static_betas_m is not None and p.kind == "static" else (beta_o_m, beta_e_m)
+        for shell, beta, rgba in (("S_o", b_o, S_O_RGBA), ("S_e", b_e, S_E_RGBA)):
             out.append(Entity(f"{p.name}/{shell}", (Shape("sphere", p.center_enu_m, shell_diameters_m(p.size_m, beta),
                                                           rgba=rgba),),
                               metadata={"beta_m": f"{beta:g}"}))
@@ -282,7 +287,8 @@ def scene_state_from_onboard(est_x: Any, plan: Any, obstacles: Sequence[Any], go
     if plan is not None:
         plan_q = _points(np.asarray(plan.x_traj)[:, 6:9])
         plan_l = _points(plan.payload_traj)
-    people = tuple(Person(o.name, _v3(o.center_enu_m), _v3(o.size_m)) for o in obstacles)
+    people = tuple(Person(o.name, _v3(o.center_enu_m), _v3(o.size_m), getattr(o, "kind", "person"))
+                   for o in obstacles)
     q = tuple(float(c) for c in q_wxyz_body_to_enu) if q_wxyz_body_to_enu is not None else None
     return SceneState(quad, payload, q, people, plan_q, plan_l,  # type: ignore[arg-type]
                       _v3(goal) if goal is not None else None)
@@ -292,7 +298,7 @@ def log_scene(log: Any, t_s: float | None, est_x: Any, plan: Any, obstacles: Seq
               q_wxyz_body_to_enu: Sequence[float] | None = None, vehicle: Any = None,
               beta_o_m: float = BETA_O_M, beta_e_m: float = BETA_E_M,
               workspace_enu_m: tuple[Sequence[float], Sequence[float]] | None = None,
-              stamp_ns: int | None = None) -> SceneState:
+              stamp_ns: int | None = None, static_betas_m: tuple[float, float] | None = None) -> SceneState:
     """Write one scene on ``/scene``, ``/tf`` and ``/scene/status`` of a :class:`mavp.flightlog.FlightLog`.
 
     Message stamps and log times are the same wall-clock nanoseconds (``stamp_ns``, default now), so
@@ -304,7 +310,7 @@ def log_scene(log: Any, t_s: float | None, est_x: Any, plan: Any, obstacles: Seq
     ns = time.time_ns() if stamp_ns is None else int(stamp_ns)
     rq = getattr(vehicle, "quad_radius_m", 0.15)
     rl = getattr(vehicle, "payload_radius_m", 0.09)
-    ents = scene_entities(s, beta_o_m, beta_e_m, rq, rl, workspace_enu_m)
+    ents = scene_entities(s, beta_o_m, beta_e_m, rq, rl, workspace_enu_m, static_betas_m)
     log.typed_channel(SCENE_TOPIC, SceneUpdateChannel).log(scene_update(ents, ns), log_time=ns)
     tf = frame_transform(s, ns)
     if tf is not None:
@@ -329,7 +335,8 @@ def log_event(log: Any, t_s: float | None, source: str, text: str, stamp_ns: int
 class SceneLogger:
     """:func:`log_scene` at most every 1/``rate_hz`` seconds of ``t_s`` (the loop runs at 20 Hz).
 
-    ``planner_config`` (a PlannerConfig, optional) supplies beta_o, beta_e and the workspace box.
+    ``planner_config`` (a PlannerConfig, optional) supplies beta_o, beta_e (people's, and static
+    structure's) and the workspace box.
     """
 
     def __init__(self, log: Any, planner_config: Any = None, vehicle: Any = None, rate_hz: float = 10.0) -> None:
@@ -337,10 +344,12 @@ class SceneLogger:
         self.vehicle = vehicle
         self.period_s = 1.0 / rate_hz
         self.beta_o_m, self.beta_e_m = BETA_O_M, BETA_E_M
+        self.static_betas_m: tuple[float, float] | None = None
         self.workspace: tuple[Sequence[float], Sequence[float]] | None = None
         if planner_config is not None:
-            self.beta_o_m = float(planner_config.obstacles.buffer_m)
-            self.beta_e_m = float(planner_config.obstacles.expanded_buffer_m)
+            oc = planner_config.obstacles
+            self.beta_o_m, self.beta_e_m = float(oc.buffer_for("person")), float(oc.expanded_for("person"))
+            self.static_betas_m = (float(oc.buffer_for("static")), float(oc.expanded_for("static")))
             ws = planner_config.workspace
             self.workspace = (tuple(ws.min_enu_m), tuple(ws.max_enu_m))
         self._last_t = -math.inf
@@ -357,6 +366,6 @@ class SceneLogger:
         self._last_t = t
         q = getattr(vehicle_pose, "q_wxyz_body_to_enu", None)
         log_scene(self.log, t_s, None if est is None else est.x, plan, obstacles, goal, q, self.vehicle,
-                  self.beta_o_m, self.beta_e_m, self.workspace)
+                  self.beta_o_m, self.beta_e_m, self.workspace, static_betas_m=self.static_betas_m)
         self.written += 1
         return True

@@ -35,6 +35,9 @@ obstacles:
   person_buffer_m: null     # ours: beta_o for people (kind person/moving), e.g. 0.35; null: buffer_m (thesis)
   static_buffer_m: null     # ours: beta_o for static structure (kind static); null: buffer_m
   expanded_buffer_m: 1.0    # beta_e of the potential field ellipsoid S_e
+  static_expanded_buffer_m: 0.3 # ours: beta_e for static structure (the thesis gives beta_e = 1.0 for people only,
+                            # VI-B); with 1.0 the field of a pole, a bar or a frame is a basin the plan stops in
+                            # (window: 0 of 6 passes; slalom 9.3 s); null: expanded_buffer_m
   cable_buffer_m: 0.0       # the cable has negligible cross-section (II-D.3)
   planar_field: true        # ours: an obstacle spanning the room's height (a person) repels horizontally only;
                             # eq 29's vertical gradient drove plans onto the ceiling / the payload onto the floor
@@ -66,7 +69,8 @@ deadlock:                   # ours: break a symmetric stall (an obstacle exactly
   tilt_deg: 4.0             # (towards the nearer free gap: onboard/planner/stall.py)
   min_gap_m: 0.1            # the narrowest clear stretch that counts as a gap
   detour_s: 3.0             # then steer for that gap's middle (not the goal) for up to 3 s ...
-  detour_reach_m: 0.2       # ... or until this close to it (0 s: the sideways warm start alone)
+  detour_reach_m: 0.5       # ... or until this close to it (0 s: the sideways warm start alone); 0.2 slowed
+                            # the slalom (a plan that ends at the gap brakes for it): 6.1 s against 5.25
   detour_field_scale: 0.1   # w_pf x this during a detour (eq 37 unchanged): the field's basin held the plan back
   detour_stage_weight: 0.5  # weights.navigation_stage during a detour: with eq 28 terminal only, the plan put off leaving
   detour_static_speed_m_s: 0.05 # detours only round static structure (kind static) slower than this, never a person

@@ -5,6 +5,10 @@
 # cable's vertical extent below 0.7 m by swinging the load. Physically the opening is 1.14 x 1.14 m (a frame
 # with a physical 0.7 m opening leaves the planner a 0.26 m gap between the ellipsoids, which no 0.77 m
 # cable fits). Workspace ceiling 2.6 m. Passes as in agile_bar.yaml.
+# beta_e of the frame: the planner's static_expanded_buffer_m (0.3 m, configs/planner/default.yaml). With
+# beta_e = 1.0 (the thesis' value for people, VI-B; it gives none for VI-A) the members' S_e fill the room
+# round the opening and their potential field (eq 29) is a basin the vehicle stops in 1.1 m before the frame
+# (0 of 6 passes).
 name: agile_window
 description: "Thesis VI-A (ii): 3 passes each way through a 0.7 x 0.7 m opening (between the S_o), tilt 20 deg."
 duration_s: 60

@@ -26,6 +26,17 @@ def _min_none(*vals: Any) -> float | None:
     return min(xs) if xs else None
 
 
+def passes_succeeded(passes: Sequence[dict[str, Any]], asked: int | None = None) -> int:
+    """Of the ``asked`` passes of a run (thesis.PASSES_PER_RUN), how many succeeded: a crossing of the pass
+    plane is one pass, at most ``asked`` count (a vehicle that overshoots and crosses back flies no extra
+    pass), and every crossing with a contact, extra or not, takes one away."""
+    from mavp.eval import thesis
+
+    n = thesis.PASSES_PER_RUN if asked is None else asked
+    contacts = sum(not p.get("success") for p in passes)
+    return max(0, min(len(passes), n) - contacts)
+
+
 def flatten(run: dict[str, Any], metrics: dict[str, Any], ev: dict[str, Any]) -> dict[str, Any]:
     """One run as a flat row of the numbers the tables and figures use."""
     cl = metrics.get("min_clearance_m") or {}
@@ -55,6 +66,7 @@ def flatten(run: dict[str, Any], metrics: dict[str, Any], ev: dict[str, Any]) ->
         "passes": passes, "series": ev.get("series"), "series_loop": ev.get("series_loop"),
         "passes_total": len(passes) if passes is not None else None,
         "passes_ok": sum(bool(p.get("success")) for p in passes) if passes is not None else None,
+        "passes_succeeded": passes_succeeded(passes) if passes is not None else None,
         "wall_time_s": _num(metrics.get("wall_time_s")), "mission_s": _num(ev.get("mission_s")),
     }
 
@@ -155,6 +167,7 @@ def summarise(g: Group) -> dict[str, Any]:
         "roll_max_deg": g.max("roll_max_deg"), "final_distance_max_m": g.max("final_distance_m"),
         "planner_failures": g.total("planner_failures"),
         "passes_total": g.total("passes_total"), "passes_ok": g.total("passes_ok"),
+        "passes_succeeded": g.total("passes_succeeded"),
         "wall_time_mean_s": g.mean("wall_time_s"),
     }
 

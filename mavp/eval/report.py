@@ -163,9 +163,10 @@ def _study_vi_a(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
     vs: list[Verdict] = []
     for g in groups:
         expected = g.n * thesis.PASSES_PER_RUN
-        ok = g.total("passes_ok")
+        ok = g.total("passes_succeeded")
         rows.append({"task": g.values.get("task"), "variant": g.variant, "runs": g.n, "passes": g.total("passes_total"),
-                     "ok": ok, "expected": expected, "rate": ok / expected if expected else None,
+                     "clean": g.total("passes_ok"), "ok": ok, "expected": expected,
+                     "rate": ok / expected if expected else None,
                      "clear": g.min("min_clearance_static_m"), "swing": g.max("swing_max_deg")})
         if g.variant == "mismatch":
             vs.append(Verdict(f"{g.values.get('task')}: >= {thesis.AGILE_TARGET_SUCCESS:.0%} of passes succeed "
@@ -174,11 +175,13 @@ def _study_vi_a(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
                               bool(expected and ok / expected >= thesis.AGILE_TARGET_SUCCESS)))
     f = figures.pass_clearance(groups, out / "fig13.png", "Fig. 13 rerun: least clearance per pass")
     table = markdown_table(rows, (("task", "task"), ("variant", "plant"), ("runs", "runs"), ("passes", "crossings"),
-                                  ("ok", "passes without contact"), ("expected", "passes asked"),
+                                  ("clean", "crossings without contact"), ("ok", "passes succeeded"),
+                                  ("expected", "passes asked"),
                                   ("rate", "success rate"), ("clear", "min clearance [m]"),
                                   ("swing", "max swing [deg]")))
     note = (f"A pass succeeds when the vehicle crosses x = 0 without any contact (truth collision events); "
-            f"{thesis.PASSES_PER_RUN} are asked per run, so a deadlock counts as failed passes. "
+            f"{thesis.PASSES_PER_RUN} are asked per run, so a deadlock counts as failed passes; crossings beyond "
+            f"them (an overshoot crossed back) add no success, and each crossing with a contact takes one away. "
             f"Thesis: {thesis.AGILE_REAL_SUCCESS:.0%} of 48 real flights succeeded.")
     return f"{table}\n\n{note}\n\n![Fig. 13]({f.name})", vs
 

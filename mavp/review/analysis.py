@@ -250,8 +250,8 @@ def clearance(data: FlightData) -> dict[str, Any]:
 
     c = data.cycles
     pq, pl = positions(data)
-    beta_o = float(data.planner.obstacles.buffer_m)
-    beta_e = float(data.planner.obstacles.expanded_buffer_m)
+    beta_o = float(data.planner.obstacles.buffer_for("person"))
+    beta_e = float(data.planner.obstacles.expanded_for("person"))
     radii = {"quad": data.vehicle.quad_radius_m, "payload": data.vehicle.payload_radius_m}
     per: dict[str, dict[str, np.ndarray]] = {}
     summ: dict[str, Any] = {"beta_o_m": beta_o, "beta_e_m": beta_e, "people": {}}

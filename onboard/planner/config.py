@@ -92,7 +92,12 @@ class Obstacles(StrictModel):
     static_buffer_m: float | None = Field(
         default=None, ge=0, description="ours: beta_o for static structure (kind static), surveyed and still; "
         "null: buffer_m")
-    expanded_buffer_m: float = Field(default=1.0, ge=0, description="beta_e of S_e (>> beta_o)")
+    expanded_buffer_m: float = Field(default=1.0, ge=0, description="beta_e of S_e (>> beta_o); the thesis' "
+                                     "value for people (VI-B)")
+    static_expanded_buffer_m: float | None = Field(
+        default=0.3, ge=0, description="ours: beta_e for static structure (kind static), for which the thesis "
+        "gives none (V-B, VI-A); null: expanded_buffer_m. With 1.0 the field of a frame or a bar is a basin the "
+        "vehicle stops in before it (configs/scenarios/agile_window.yaml)")
     cable_buffer_m: float = Field(default=0.0, ge=0, description="buffer of the cable's S_o (thesis: 0)")
     planar_field: bool = Field(
         default=True, description="ours: an obstacle whose S_o spans the room's height (nothing passes over or "
@@ -120,6 +125,12 @@ class Obstacles(StrictModel):
         if kind == "static":
             return self.buffer_m if self.static_buffer_m is None else self.static_buffer_m
         return self.buffer_m if self.person_buffer_m is None else self.person_buffer_m
+
+    def expanded_for(self, kind: str) -> float:
+        """beta_e of S_e (the potential field's ellipsoid, eq 29) for an obstacle of this kind."""
+        if kind == "static" and self.static_expanded_buffer_m is not None:
+            return self.static_expanded_buffer_m
+        return self.expanded_buffer_m
 
 
 class Steering(StrictModel):
@@ -170,7 +181,7 @@ class Deadlock(StrictModel):
     detour_s: float = Field(default=3.0, ge=0, description="ours: after a stall, or ahead of a gate "
                             "(detour_ahead_m), steer for the gap's middle instead of the goal for up to this long "
                             "(0: no detours, only the sideways warm start)")
-    detour_reach_m: float = Field(default=0.2, gt=0, description="a detour ends this close (horizontally) to "
+    detour_reach_m: float = Field(default=0.5, gt=0, description="a detour ends this close (horizontally) to "
                                   "its gap point")
     detour_field_scale: float = Field(default=0.1, ge=0, le=1, description="ours: w_pf is scaled by this "
                                       "during a detour (the collision constraints, eq 37, are unchanged)")

@@ -373,7 +373,7 @@ class PlannerProblem:
                 ax_o = ellipsoid_axes_from_cuboid(ob.size_m, oc.buffer_for(ob.kind))
                 P[o0 + 3:o0 + 6] = ax_o[:, None]
                 P[o0 + 6:o0 + 9] = ellipsoid_axes_from_cuboid(ob.size_m, oc.cable_buffer_m)[:, None]
-                ax_e = ellipsoid_axes_from_cuboid(ob.size_m, oc.expanded_buffer_m)
+                ax_e = ellipsoid_axes_from_cuboid(ob.size_m, oc.expanded_for(ob.kind))
                 P[o0 + 9:o0 + 12] = ax_e[:, None]
                 if self.blocks_height(ob.center_enu_m[2], ax_o[2]):
                     if oc.planar_field:

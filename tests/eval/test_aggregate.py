@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from mavp.eval.aggregate import group_rows, load_rows, summarise
+from mavp.eval.aggregate import group_rows, load_rows, passes_succeeded, summarise
 from mavp.eval.campaign import Campaign
 from mavp.eval.derive import derive, point_ellipsoid_distance
 from mavp.eval.report import write_campaign_report
@@ -88,6 +88,14 @@ def test_agile_report_counts_missing_passes_as_failures(tmp_path: Path) -> None:
     write_campaign_report(camp, tmp_path)
     (v,) = json.loads((tmp_path / "summary.json").read_text())["verdicts"]
     assert v["ours"] == "5/6 = 83%" and v["met"] is False
+
+
+def test_extra_crossings_add_no_pass_and_a_contact_on_one_still_counts() -> None:
+    ok = {"success": True}
+    assert passes_succeeded([ok] * 8, asked=6) == 6                      # an overshoot crossed back: 6 of 6
+    assert passes_succeeded([ok] * 7 + [{"success": False}], asked=6) == 5  # the contact on an extra crossing
+    assert passes_succeeded([ok] * 3, asked=6) == 3                      # a deadlock: the rest failed
+    assert passes_succeeded([{"success": False}] * 8, asked=6) == 0
 
 
 def test_point_to_ellipsoid_distance_matches_a_sphere_and_an_axis_point() -> None:

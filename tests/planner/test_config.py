@@ -18,6 +18,8 @@ def test_default_file_carries_the_thesis_table_iii_weights_and_limits() -> None:
     assert cfg.obstacles.detection_range_m == 3.5
     assert (cfg.obstacles.buffer_m, cfg.obstacles.expanded_buffer_m) == (0.2, 1.0)
     assert cfg.obstacles.buffer_for("static") == cfg.obstacles.buffer_for("person") == 0.2  # thesis: one beta_o
+    # beta_e: the thesis' 1.0 for people (VI-B); static structure, for which it gives none, has its own 0.3
+    assert (cfg.obstacles.expanded_for("person"), cfg.obstacles.expanded_for("static")) == (1.0, 0.3)
     assert cfg.workspace.min_enu_m == (-3.0, -1.5, 0.0) and cfg.workspace.max_enu_m == (3.0, 1.5, 2.6)
     assert cfg.horizon == 18 and cfg.dt_s == 0.05
     assert cfg == PlannerConfig()  # the file and the schema defaults say the same

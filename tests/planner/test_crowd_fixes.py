@@ -198,3 +198,19 @@ def test_people_and_static_structure_get_their_own_collision_buffers(small_confi
         o0 = pr.layout.slot(j)
         np.testing.assert_allclose(unset.P[o0 + 3:o0 + 5, 0],
                                    ellipsoid_axes_from_cuboid(ob.size_m, small_config.obstacles.buffer_m)[:2])
+
+
+def test_static_structure_has_its_own_potential_field_ellipsoid(small_config, vehicle) -> None:
+    cfg = _with(small_config, "obstacles", expanded_buffer_m=1.0, static_expanded_buffer_m=0.3)
+    pr, x0 = PlannerProblem(cfg, vehicle), model.hover_state((-1.5, 0.0, 1.0))
+    pole = ObstacleEstimate("pole", np.array([0.0, -1.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static")
+    walker = person("a", 0.0, 1.0, vx=0.5)
+    sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walker, pole])
+    for j, (ob, beta_e) in enumerate(((walker, 1.0), (pole, 0.3))):
+        o0 = pr.layout.slot(j)  # S_e's horizontal semi-axes (its vertical one is planar for both)
+        np.testing.assert_allclose(sp.P[o0 + 9:o0 + 11, 0], ellipsoid_axes_from_cuboid(ob.size_m, beta_e)[:2])
+    same = PlannerProblem(_with(small_config, "obstacles", static_expanded_buffer_m=None), vehicle)
+    sp = same.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walker, pole])
+    o0 = same.layout.slot(1)  # null: expanded_buffer_m for every kind
+    np.testing.assert_allclose(sp.P[o0 + 9:o0 + 11, 0],
+                               ellipsoid_axes_from_cuboid(pole.size_m, small_config.obstacles.expanded_buffer_m)[:2])
