@@ -81,6 +81,9 @@ def _register() -> None:
     from mavp.sim.soak import soak
 
     app.command("soak", help=soak.__doc__)(soak)
+    from mavp.sim.faultrun import faults
+
+    app.command("faults", help=faults.__doc__)(faults)
 
     bench_app.command("stack", help=bench_stack.__doc__)(bench_stack)
     try:

@@ -4,4 +4,10 @@ study: VI-B.2
 description: "Two people walking at random for 150 s: closest approach and loop time."
 scenario: two_people
 seeds: 1
+# walkers: "oblivious" never notice the vehicle (ours, the hardest case); "aware" turn away from it and slow down
+# nearer than 1 m from their centre (sim_bridge.world keep_away_m), as the thesis' people, who saw it, would
+axes:
+  - name: walkers
+    values: [oblivious, aware]
+    sets: [{}, {obstacles.0.keep_away_m: 1.0, obstacles.1.keep_away_m: 1.0}]
 variants: [nominal, mismatch]

@@ -131,12 +131,16 @@ def _base_scenario(c: Campaign, campaign_file: Path | None) -> Scenario:
 
 
 def set_path(data: dict[str, Any], path: str, value: Any) -> None:
-    """``data[a][b][c] = value`` for ``path = "a.b.c"``; planner sections are filled from the default file."""
+    """``data[a][b][c] = value`` for ``path = "a.b.c"``; planner sections are filled from the default file. A
+    number indexes a list that exists (``obstacles.0.keep_away_m``: the first obstacle's field)."""
     keys = path.split(".")
-    cur = data
+    cur: Any = data
     for depth, k in enumerate(keys[:-1]):
+        if isinstance(cur, list):
+            cur = cur[_index(cur, k, path)]
+            continue
         nxt = cur.get(k)
-        if not isinstance(nxt, dict):
+        if not isinstance(nxt, dict | list):
             nxt = {}
             if depth == 1 and keys[0] == "planner":  # keep the section's other defaults
                 from onboard.planner.config import load_planner_config
@@ -145,7 +149,16 @@ def set_path(data: dict[str, Any], path: str, value: Any) -> None:
                 nxt = copy.deepcopy(section) if isinstance(section, dict) else {}
             cur[k] = nxt
         cur = nxt
-    cur[keys[-1]] = value
+    if isinstance(cur, list):
+        cur[_index(cur, keys[-1], path)] = value
+    else:
+        cur[keys[-1]] = value
+
+
+def _index(items: list[Any], key: str, path: str) -> int:
+    if not key.isdigit() or int(key) >= len(items):
+        raise ValueError(f"{path}: {key!r} is not an index of a list of {len(items)}")
+    return int(key)
 
 
 def apply_changes(sc: Scenario, changes: dict[str, Any]) -> Scenario:

@@ -21,6 +21,9 @@ Example::
     initial_swing_max_deg: 10          # random initial swing |theta_l|, |phi_l| < 10 deg at the mission start
     obstacles_start_with_mission: true # people stand still until the planner takes over
     random_obstacles: {count: 4, max_speed_m_s: 1.0}   # V-A2: seeded random movers (RandomObstacles)
+    # optional, for fault scenarios (SAFETY.md, `mavp faults`):
+    faults: [{kind: mocap_dropout, at_s: 3.0, duration_s: 1.0}]      # mavp.sim.faults.FaultSpec
+    expect: {ends: landed, events: [[->hold, mocap stale]]}           # mavp.sim.expect.Expectation
 
 The run starts when the vehicle hovers at ``start_enu_m`` (the planner took over from the take-off):
 time-to-goal counts from there (thesis V: the time after which the distance to the goal stays < 0.2 m).
@@ -38,6 +41,7 @@ from pydantic import Field, model_validator
 
 from groundstation.config import GoalProgramConfig, NoGoalProgram
 from mavp.schema import CONFIG_DIR, StrictModel, load_yaml
+from mavp.sim.expect import Expectation
 from mavp.sim.faults import FaultSpec
 from sim_bridge.fidelity import FidelityConfig
 from sim_bridge.world import PERSON_SIZE_M, ObstacleSpec, Workspace
@@ -86,6 +90,8 @@ class Scenario(StrictModel):
     end: EndConfig = Field(default_factory=EndConfig)
     rate_hz: float = Field(20.0, gt=0, le=100, description="onboard control rate")
     faults: tuple[FaultSpec, ...] = Field((), description="fault schedule (mavp.sim.faults, SAFETY.md)")
+    expect: Expectation | None = Field(None, description="what the flight must show (mavp.sim.expect; "
+                                                          "`mavp faults` checks it)")
     autopilot_params: dict[str, float] = Field(
         default_factory=lambda: {"GUID_TIMEOUT": 0.5},
         description="simulated autopilot parameters (sim_bridge.params); GUID_TIMEOUT 0.5 s as in "

@@ -107,3 +107,14 @@ def test_a_scenario_may_not_set_the_onboard_keys_mavp_sim_owns() -> None:
     with pytest.raises(ValueError, match="actuation_lag"):
         Scenario.model_validate({**base, "onboard": {"actuation_lagg_s": 0.05}})
     assert Scenario.model_validate({**base, "onboard": {"actuation_lag_s": 0.05}}).onboard["actuation_lag_s"] == 0.05
+
+
+def test_an_axis_may_set_a_field_of_one_listed_obstacle() -> None:
+    camp, path = load_campaign(CONFIG_DIR / "campaigns" / "two_people.yaml")
+    runs = {r.case_values["walkers"]: r for r in expand(camp, path) if r.variant == "nominal"}
+    assert [o.keep_away_m for o in runs["aware"].scenario.obstacles] == [1.0, 1.0]
+    assert [o.keep_away_m for o in runs["oblivious"].scenario.obstacles] == [0.0, 0.0]
+    from mavp.eval.campaign import set_path
+
+    with pytest.raises(ValueError, match="not an index"):
+        set_path({"obstacles": [{}]}, "obstacles.3.keep_away_m", 1.0)

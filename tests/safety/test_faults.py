@@ -1,7 +1,8 @@
 """Fault injection on `mavp sim` (SAFETY.md): each fault scenario flown by the real three-process stack.
 
-Each run asserts: no collision, no workspace breach, the vehicle ends as SAFETY.md says, and the fault's
-event is in the onboard flight log.
+Each run is checked as `mavp faults` checks it (:func:`mavp.sim.faultrun.fly_and_check`): the scenario's
+``expect:`` block (no collision, the workspace as stated, how the vehicle ends, the fault's events in the
+onboard flight log) must be all green; the tests below add what a block cannot say.
 """
 
 from __future__ import annotations
@@ -10,36 +11,30 @@ import json
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
 
 from mavp.flightlog import read_records
-from mavp.sim.run import run_scenario
-from mavp.sim.scenario import SCENARIO_DIR, load_scenario
-
-FAULTS = SCENARIO_DIR / "faults"
+from mavp.sim.expect import onboard_events
+from mavp.sim.faultrun import FAULT_DIR, fault_scenarios, fly_and_check
 
 
-def _fly(tmp_path: Path, name: str, pushed_out: bool = False) -> tuple[dict, list[str], list[dict]]:
-    m = run_scenario(load_scenario(FAULTS / f"{name}.yaml"), tmp_path, quiet=True)
-    texts: list[str] = []
-    cycles: list[dict] = []
-    for log in sorted(tmp_path.glob("onboard*.mcap")):
-        for r in read_records(log, topics={"/events", "/onboard/cycle"}):
-            if r.topic == "/events":
-                texts.append(r.data["text"])
-            else:
-                cycles.append(r.data)
-    assert m["collisions"] == 0, m["collision_events"]
-    assert m["workspace_breaches"] == 0 or pushed_out  # the push fault's breach is the fault itself
-    assert not str(m["outcome"]).startswith("aborted"), m["outcome"]
-    return m, texts, cycles
+def _fly(tmp_path: Path, name: str) -> tuple[dict, list[str], list[dict]]:
+    ((_, sc),) = fault_scenarios([name])
+    result = fly_and_check(name, sc, tmp_path)
+    assert result["green"], [c for c in result["checks"] if not c["ok"]]
+    run = tmp_path / name
+    m = json.loads((run / "metrics.json").read_text())
+    cycles = [r.data for log in sorted(run.glob("onboard*.mcap"))
+              for r in read_records(log, topics={"/onboard/cycle"})]
+    return m, onboard_events(run), cycles
 
 
 def _has(texts: list[str], *words: str) -> bool:
     return any(all(w in t for w in words) for t in texts)
 
 
-def _landed(tmp_path: Path) -> bool:
-    truth = json.loads((tmp_path / "truth.json").read_text())
+def _landed(run: Path) -> bool:
+    truth = json.loads((run / "truth.json").read_text())
     return truth["final"]["pos_enu_m"][2] < 0.05
 
 
@@ -64,7 +59,7 @@ def test_a_long_mocap_loss_holds_then_lands(tmp_path: Path, name: str) -> None:
     hold = next(i for i, t in enumerate(texts) if "->hold" in t)
     land = next(i for i, t in enumerate(texts) if "->land" in t)
     assert hold < land
-    assert _landed(tmp_path)
+    assert _landed(tmp_path / name)
 
 
 def test_late_mocap_holds_while_late_and_the_flight_resumes(tmp_path: Path) -> None:
@@ -85,14 +80,14 @@ def test_a_lost_person_track_coasts_without_collision(tmp_path: Path) -> None:
 def test_a_nan_mocap_frame_is_refused_and_counted(tmp_path: Path) -> None:
     m, _, _ = _fly(tmp_path, "mocap_nan")
     assert m["reached_goal"]
-    health = [r.data for r in read_records(tmp_path / "ground.mcap", topics={"/ground/health"})]
+    health = [r.data for r in read_records(tmp_path / "mocap_nan" / "ground.mcap", topics={"/ground/health"})]
     assert max(h["malformed"] for h in health) >= 1
 
 
 def test_low_battery_lands(tmp_path: Path) -> None:
     _, texts, _ = _fly(tmp_path, "low_battery")
     assert _has(texts, "->land", "battery low")
-    assert _landed(tmp_path)
+    assert _landed(tmp_path / "low_battery")
 
 
 def test_planner_overrun_is_counted_and_reported_and_the_flight_goes_on(tmp_path: Path) -> None:
@@ -104,10 +99,11 @@ def test_planner_overrun_is_counted_and_reported_and_the_flight_goes_on(tmp_path
 def test_a_restarted_onboard_process_takes_over_and_holds_position(tmp_path: Path) -> None:
     _, texts, _ = _fly(tmp_path, "onboard_restart")
     assert _has(texts, "resumed control of an airborne vehicle")
-    restarted = [r.data for r in read_records(tmp_path / "onboard-restart1.mcap", topics={"/onboard/cycle"})]
+    restarted = [r.data for r in read_records(tmp_path / "onboard_restart" / "onboard-restart1.mcap",
+                                              topics={"/onboard/cycle"})]
     hovering = [c for c in restarted if c["state"] == "hover"]
     assert len(hovering) > 20 and all(c["setpoint"] is not None for c in hovering)
-    truth = json.loads((tmp_path / "truth.json").read_text())
+    truth = json.loads((tmp_path / "onboard_restart" / "truth.json").read_text())
     # the process was killed at t >= 3 s (when the conductor saw it: later on a loaded machine) and was down
     # 2 s: GUID_TIMEOUT (0.5 s) after the last setpoint came in, the autopilot held the vehicle level for the
     # rest of the outage (no runaway on the last setpoint)
@@ -127,9 +123,31 @@ def test_a_pilot_mode_change_stops_the_setpoint_stream(tmp_path: Path) -> None:
 
 
 def test_a_push_out_of_the_geofence_returns_inside_and_the_goal_is_flown(tmp_path: Path) -> None:
-    m, texts, cycles = _fly(tmp_path, "geofence_push", pushed_out=True)
+    m, texts, cycles = _fly(tmp_path, "geofence_push")
     assert m["workspace_breaches"] >= 1  # the push did carry it out
     assert _has(texts, "->return", "geofence breached") and _has(texts, "return->hover", "back inside the geofence")
     assert not _has(texts, "->land", "geofence") and not _has(texts, "->land", "not back inside")
     assert any(c["state"] == "return" for c in cycles)
     assert m["reached_goal"]
+
+
+def test_every_fault_scenario_says_what_its_flight_must_show() -> None:
+    scenarios = fault_scenarios()
+    assert len(scenarios) == len(list(FAULT_DIR.glob("*.yaml"))) >= 13
+    safety = (FAULT_DIR.parents[2] / "SAFETY.md").read_text()
+    for name, sc in scenarios:
+        assert sc.expect is not None and f"`{name}`" in safety  # each is a row of SAFETY.md
+
+
+def test_the_fault_campaign_command_flies_checks_and_reports(tmp_path: Path) -> None:
+    from mavp.cli import app
+
+    res = CliRunner().invoke(app, ["faults", "--out", str(tmp_path), "--jobs", "1", "mocap_dropout_0p1s"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads((tmp_path / "faults.json").read_text())
+    assert doc["all_green"] and [f["name"] for f in doc["faults"]] == ["mocap_dropout_0p1s"]
+    assert {c["name"] for c in doc["faults"][0]["checks"]} >= {"run", "collisions", "workspace breaches",
+                                                               "reached goal", "no event"}
+    assert "**1 of 1 green.**" in (tmp_path / "faults.md").read_text()
+    bad = CliRunner().invoke(app, ["faults", "--out", str(tmp_path / "x"), "no_such_fault"])
+    assert bad.exit_code != 0 and "unknown fault scenario" in str(bad.exception or bad.output)

@@ -9,3 +9,7 @@ end: {hold_at_goal_s: 2.0, land: true}
 failsafe: {}
 faults:
   - {kind: push, at_s: 3.0, duration_s: 0.8, force_n: [0.0, 1.5, 0.0]}
+# what SAFETY.md's row says the flight must show (mavp.sim.expect; `mavp faults` checks it)
+expect: {reached_goal: true, workspace_breach: true,   # the push carries it out: that breach is the fault
+         events: [[->return, geofence breached], [return->hover, back inside the geofence]], in_order: true,
+         no_events: [[->land, geofence], [->land, not back inside]]}

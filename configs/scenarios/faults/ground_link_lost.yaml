@@ -10,3 +10,5 @@ end: {hold_at_goal_s: 3.0, land: true}
 failsafe: {}
 faults:
   - {kind: ground_link_lost, at_s: 3.0}
+# what SAFETY.md's row says the flight must show (mavp.sim.expect; `mavp faults` checks it)
+expect: {ends: landed, events: [[->hold, mocap stale], [->land, mocap stale]], in_order: true}

@@ -10,3 +10,6 @@ end: {hold_at_goal_s: 3.0, land: true}
 failsafe: {}
 faults:
   - {kind: mocap_dropout, at_s: 3.0, duration_s: 0.5}
+# what SAFETY.md's row says the flight must show (mavp.sim.expect; `mavp faults` checks it)
+expect: {reached_goal: true, events: [[->hold, mocap stale], [recovered from mocap stale]], in_order: true,
+         no_events: [[->land, mocap]]}

@@ -10,3 +10,5 @@ end: {hold_at_goal_s: 3.0, land: true}
 failsafe: {}
 faults:
   - {kind: mocap_latency_spike, at_s: 3.0, duration_s: 1.5, extra_latency_s: 0.3}
+# what SAFETY.md's row says the flight must show (mavp.sim.expect; `mavp faults` checks it)
+expect: {reached_goal: true, events: [[->hold, mocap stale], [recovered]], in_order: true}

@@ -10,3 +10,5 @@ end: {hold_at_goal_s: 3.0, land: true}
 failsafe: {}
 faults:
   - {kind: planner_overrun, at_s: 3.0, duration_s: 1.0, extra_ms: 80}
+# what SAFETY.md's row says the flight must show (mavp.sim.expect; `mavp faults` checks it)
+expect: {reached_goal: true, events: [[deadline missed]], deadline_misses_at_least: 10}

@@ -10,3 +10,5 @@ end: {hold_at_goal_s: 3.0, land: true}
 failsafe: {}
 faults:
   - {kind: track_lost, at_s: 2.5, duration_s: 0.5, body: person1}
+# what SAFETY.md's row says the flight must show (mavp.sim.expect; `mavp faults` checks it)
+expect: {reached_goal: true}
