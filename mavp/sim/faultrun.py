@@ -97,8 +97,16 @@ def run_faults(out: Path, names: list[str] | None = None, jobs: int = 2) -> dict
     out.mkdir(parents=True, exist_ok=True)
     # spawn, not fork: a forked child would inherit the parent's Zenoh runtime threads (as mavp eval)
     with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=mp.get_context("spawn")) as pool:
-        futures = [pool.submit(fly_and_check, name, sc, out) for name, sc in todo]
-        results = [f.result() for f in futures]
+        futures = [(name, sc, pool.submit(fly_and_check, name, sc, out)) for name, sc in todo]
+        results = []
+        for name, sc, f in futures:
+            try:
+                results.append(f.result())
+            except Exception as exc:  # the worker itself died: a red row, the others still reported
+                results.append({"name": name, "description": sc.description, "kinds": [x.kind for x in sc.faults],
+                                "green": False, "wall_s": None,
+                                "checks": [{"name": "run", "expected": "completed", "ok": False,
+                                            "observed": f"worker failed: {type(exc).__name__}: {exc}"}]})
     return write_report(results, out)
 
 
