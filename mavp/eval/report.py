@@ -210,15 +210,16 @@ def _study_vi_b2(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
         solves = [v for r in g.rows for v in ((r.get("series_loop") or {}).get("solve_ms") or []) if v is not None]
         lm = sum(loops) / len(loops) if loops else None
         sm = sum(solves) / len(solves) if solves else None
-        rows.append({"variant": g.variant, "runs": g.n, "mission": g.min("mission_s"), "d": d,
+        rows.append({"case": g.case, "variant": g.variant, "runs": g.n, "mission": g.min("mission_s"), "d": d,
                      "collided": sum(collided(r) for r in g.rows), "loop": lm, "solve": sm,
                      "th_d": thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M, "th_loop": thesis.LOOP_MEAN_MS,
                      "th_solve": thesis.SOLVE_MEAN_MS_N18_2OBS})
-        vs.append(Verdict(f"{g.variant}: min separation from the collision limit >= "
+        who = "" if g.case == "base" else f"{g.case}, "
+        vs.append(Verdict(f"{who}{g.variant}: min separation from the collision limit >= "
                           f"{thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M} m, no collision",
                           f"{fmt(d)} m, {rows[-1]['collided']} runs collided",
                           d is not None and d >= thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M and rows[-1]["collided"] == 0))
-    table = markdown_table(rows, (("variant", "plant"), ("runs", "runs"), ("mission", "flown [s]"),
+    table = markdown_table(rows, (("case", "case"), ("variant", "plant"), ("runs", "runs"), ("mission", "flown [s]"),
                                   ("d", "min dist. to S_o [m]"), ("th_d", "thesis [m]"),
                                   ("collided", "runs w/ collision"),
                                   ("loop", "loop mean [ms]"), ("th_loop", "thesis [ms]"), ("solve", "NMPC mean [ms]"),

@@ -25,10 +25,13 @@ def _slalom() -> list[ObstacleEstimate]:
 def test_the_damped_rti_does_not_oscillate_in_front_of_the_first_gate_where_the_plain_one_does(
         small_config, vehicle, damped: bool) -> None:
     # the damping alone: without the deadlock breaker's detours (tests/planner/test_deadlock.py has those, and
-    # with them the slalom is flown), so both sit in the potential field's basin in front of the first gate
+    # with them the slalom is flown), so both sit in the potential field's basin in front of the first gate;
+    # the basin of the panels' field with beta_e = 1.0 (the people's, and once the static structure's: the
+    # smaller static default, 0.3 m, lets the plan reach the gate, where the detours take over)
     cfg = small_config.replace(solver={**small_config.solver.model_dump(),
                                        "step_fractions": (0.5, 0.25) if damped else ()},
-                               deadlock={**small_config.deadlock.model_dump(), "detour_s": 0.0})
+                               deadlock={**small_config.deadlock.model_dump(), "detour_s": 0.0},
+                               obstacles={**small_config.obstacles.model_dump(), "static_expanded_buffer_m": None})
     planner, x, obs = Planner(cfg, vehicle, progress=False), model.hover_state((-2.5, 0.0, 1.0)), _slalom()
     jumps, prev = 0, None
     for _ in range(240):   # 12 s on the planner's own model
