@@ -45,6 +45,22 @@ def test_shell_diameters_are_twice_sqrt3_over_2_times_the_cuboid_plus_beta(shell
         assert sphere.size_m == pytest.approx(want, rel=1e-12)
 
 
+def test_static_structure_is_drawn_with_its_own_buffers_as_the_planner_uses_them() -> None:
+    from onboard.planner.config import load_planner_config
+
+    pole = Person("pole", (0.0, 0.0, 1.3), (0.1, 0.1, 2.6), kind="static")
+    s = SceneState(people=(PEOPLE[0], pole))
+    cfg = load_planner_config().replace(obstacles={"person_buffer_m": 0.35})  # people.yaml's buffer
+    oc, logger = cfg.obstacles, SceneLogger(None, cfg)
+    assert (logger.beta_o_m, logger.beta_e_m) == (0.35, 1.0) and logger.static_betas_m == (0.2, 0.3)
+    ents = {e.id: e for e in scene_entities(s, logger.beta_o_m, logger.beta_e_m,
+                                            static_betas_m=logger.static_betas_m)}
+    for p, shell, beta in ((pole, "S_e", oc.expanded_for("static")), (pole, "S_o", oc.buffer_for("static")),
+                           (PEOPLE[0], "S_e", oc.expanded_for("person")), (PEOPLE[0], "S_o", 0.35)):
+        want = [2.0 * (math.sqrt(3.0) / 2.0 * v + beta) for v in p.size_m]
+        assert ents[f"{p.name}/{shell}"].shapes[0].size_m == pytest.approx(want, rel=1e-12), (p.name, shell)
+
+
 def test_the_unbuffered_ellipsoid_passes_through_the_cuboid_corners() -> None:
     """With beta = 0 the shell is the ellipsoid through the cuboid's 8 corners (article II-C)."""
     p = PEOPLE[1]
