@@ -182,35 +182,32 @@ def test_a_walking_persons_collision_set_widens_along_the_horizon_a_standing_one
     assert sp.P[a + 3, -1] == pytest.approx(base[0] + oc.moving_growth_cap_m)  # capped (0.9 s x 0.6 > 0.3)
 
 
-def test_people_and_static_structure_get_their_own_collision_buffers(small_config, vehicle) -> None:
-    cfg = _with(small_config, "obstacles", person_buffer_m=0.35, static_buffer_m=0.12)
-    pr, x0 = PlannerProblem(cfg, vehicle), model.hover_state((-1.5, 0.0, 1.0))
-    pole = ObstacleEstimate("pole", np.array([0.0, -1.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static")
-    walker = person("a", 0.0, 1.0, vx=0.5)
-    sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walker, pole])
+WALKER = person("a", 0.0, 1.0, vx=0.5)
+POLE = ObstacleEstimate("pole", np.array([0.0, -1.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static")
+
+
+def _horizontal_axes(cfg: PlannerConfig, vehicle: model.VehicleParams, first: int) -> list[np.ndarray]:
+    """Stage 0's horizontal semi-axes of the walker's and the pole's slots: first = 3 for S_o, 9 for S_e."""
+    pr = PlannerProblem(cfg, vehicle)
+    sp = pr.parameters(model.hover_state((-1.5, 0.0, 1.0)), (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [WALKER, POLE])
     assert sp.used == ("a", "pole")
-    for j, (ob, beta) in enumerate(((walker, 0.35), (pole, 0.12))):
-        o0 = pr.layout.slot(j)
-        np.testing.assert_allclose(sp.P[o0 + 3:o0 + 5, 0], ellipsoid_axes_from_cuboid(ob.size_m, beta)[:2])
-    thesis = _with(small_config, "obstacles", person_buffer_m=None, static_buffer_m=None)
-    unset = PlannerProblem(thesis, vehicle).parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walker, pole])
-    for j, ob in enumerate((walker, pole)):  # null: the thesis' single beta_o for both
-        o0 = pr.layout.slot(j)
-        np.testing.assert_allclose(unset.P[o0 + 3:o0 + 5, 0],
-                                   ellipsoid_axes_from_cuboid(ob.size_m, small_config.obstacles.buffer_m)[:2])
+    return [sp.P[pr.layout.slot(j) + first:pr.layout.slot(j) + first + 2, 0] for j in range(2)]
+
+
+def test_people_and_static_structure_get_their_own_collision_buffers(small_config, vehicle) -> None:
+    own = _horizontal_axes(_with(small_config, "obstacles", person_buffer_m=0.35, static_buffer_m=0.12), vehicle, 3)
+    for axes, ob, beta in zip(own, (WALKER, POLE), (0.35, 0.12), strict=True):
+        np.testing.assert_allclose(axes, ellipsoid_axes_from_cuboid(ob.size_m, beta)[:2])
+    thesis = _horizontal_axes(_with(small_config, "obstacles", person_buffer_m=None, static_buffer_m=None), vehicle, 3)
+    for axes, ob in zip(thesis, (WALKER, POLE), strict=True):  # null: the thesis' single beta_o for both
+        np.testing.assert_allclose(axes, ellipsoid_axes_from_cuboid(ob.size_m, small_config.obstacles.buffer_m)[:2])
 
 
 def test_static_structure_has_its_own_potential_field_ellipsoid(small_config, vehicle) -> None:
-    cfg = _with(small_config, "obstacles", expanded_buffer_m=1.0, static_expanded_buffer_m=0.3)
-    pr, x0 = PlannerProblem(cfg, vehicle), model.hover_state((-1.5, 0.0, 1.0))
-    pole = ObstacleEstimate("pole", np.array([0.0, -1.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static")
-    walker = person("a", 0.0, 1.0, vx=0.5)
-    sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walker, pole])
-    for j, (ob, beta_e) in enumerate(((walker, 1.0), (pole, 0.3))):
-        o0 = pr.layout.slot(j)  # S_e's horizontal semi-axes (its vertical one is planar for both)
-        np.testing.assert_allclose(sp.P[o0 + 9:o0 + 11, 0], ellipsoid_axes_from_cuboid(ob.size_m, beta_e)[:2])
-    same = PlannerProblem(_with(small_config, "obstacles", static_expanded_buffer_m=None), vehicle)
-    sp = same.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [walker, pole])
-    o0 = same.layout.slot(1)  # null: expanded_buffer_m for every kind
-    np.testing.assert_allclose(sp.P[o0 + 9:o0 + 11, 0],
-                               ellipsoid_axes_from_cuboid(pole.size_m, small_config.obstacles.expanded_buffer_m)[:2])
+    own = _horizontal_axes(_with(small_config, "obstacles", expanded_buffer_m=1.0, static_expanded_buffer_m=0.3),
+                           vehicle, 9)  # S_e's horizontal semi-axes (its vertical one is planar for both)
+    for axes, ob, beta_e in zip(own, (WALKER, POLE), (1.0, 0.3), strict=True):
+        np.testing.assert_allclose(axes, ellipsoid_axes_from_cuboid(ob.size_m, beta_e)[:2])
+    same = _horizontal_axes(_with(small_config, "obstacles", static_expanded_buffer_m=None), vehicle, 9)
+    np.testing.assert_allclose(same[1],  # null: expanded_buffer_m for every kind
+                               ellipsoid_axes_from_cuboid(POLE.size_m, small_config.obstacles.expanded_buffer_m)[:2])
