@@ -19,13 +19,13 @@ import tempfile
 from pathlib import Path
 
 from mavp.flightlog import FlightLog
+from mavp.sim.soak import rss_mb
 
 
 def _rss_mb() -> float:
-    for line in Path(f"/proc/{os.getpid()}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return float(line.split()[1]) / 1024.0
-    raise RuntimeError("no VmRSS in /proc/self/status")
+    mb = rss_mb(os.getpid())
+    assert mb is not None
+    return mb
 
 
 def _cycle(k: int) -> dict[str, object]:

@@ -71,6 +71,7 @@ deadlock:                   # ours: break a symmetric stall (an obstacle exactly
   detour_s: 3.0             # then steer for that gap's middle (not the goal) for up to 3 s ...
   detour_reach_m: 0.5       # ... or until this close to it (0 s: the sideways warm start alone); 0.2 slowed
                             # the slalom (a plan that ends at the gap brakes for it): 6.1 s against 5.25
+                            # (python -m tools.static_task slalom_task)
   detour_field_scale: 0.1   # w_pf x this during a detour (eq 37 unchanged): the field's basin held the plan back
   detour_stage_weight: 0.5  # weights.navigation_stage during a detour: with eq 28 terminal only, the plan put off leaving
   detour_static_speed_m_s: 0.05 # detours only round static structure (kind static) slower than this, never a person

@@ -28,7 +28,8 @@ import typer
 from mavp.flightlog import jsonable, read_records
 
 
-def _rss_mb(pid: int) -> float | None:
+def rss_mb(pid: int) -> float | None:
+    """A process's resident memory [MB] (``/proc/<pid>/status`` VmRSS); None if it is gone."""
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
             if line.startswith("VmRSS:"):
@@ -88,7 +89,7 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
                             break
                     next_goal += goal_period_s
                 if t >= next_rss:
-                    mb = _rss_mb(run.procs["onboard"].popen.pid)
+                    mb = rss_mb(run.procs["onboard"].popen.pid)
                     if mb is not None:
                         rss.append((t, mb))
                     next_rss += 5.0

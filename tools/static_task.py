@@ -1,0 +1,82 @@
+"""A static-obstacle scenario flown on the planner's own plant, in-process (no processes, no estimator): a quick
+look at how a planner change moves Table IV's tasks and the agile passes (README "static structure's own
+potential-field ellipsoid"; the whole stack's figures are `mavp eval`'s)::
+
+    .venv/bin/python -m tools.static_task simple_task|slalom_task|agile_window|agile_bar ['{"planner": "changes"}']
+
+Prints the time to the goal (a point goal: the time after which the distance stays below 0.2 m) or the
+waypoints reached and passes flown (a waypoint goal), the least metric clearance of quadrotor, payload and
+cable to the true cuboids, and how far either body left the workspace. Measured (session 5, default planner):
+simple 2.40 s, slalom 5.25 s, window 6 of 6 passes. With ``{"obstacles": {"static_expanded_buffer_m": null}}``
+(beta_e 1.0 for structure too): 3.00 s, 10.90 s, 0 passes; adding ``"deadlock": {"detour_reach_m": 0.2}`` (the
+old detour end): slalom 9.30 s. Default planner with only ``detour_reach_m: 0.2``: slalom 6.1 s.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from groundstation.config import PointGoalProgram, WaypointGoalProgram
+from mavp.sim.scenario import load_scenario
+from onboard.model import hover_state, load_vehicle
+from onboard.planner.config import load_planner_config
+from onboard.planner.planner import Planner
+from onboard.planner.types import ObstacleEstimate
+from sim_bridge.clearance import point_box_signed_distance, segment_box_signed_distance
+from sim_bridge.plant import Plant
+
+PERIOD_S = 0.05
+
+
+def fly(name: str, changes: dict) -> str:
+    sc = load_scenario(name)
+    veh = load_vehicle(sc.vehicle)
+    ws = {"min_enu_m": sc.workspace.min_m, "max_enu_m": sc.workspace.max_m}
+    cfg = load_planner_config().replace(**{**sc.planner, "workspace": ws}).replace(**changes)
+    planner = Planner(cfg, veh, progress=False)
+    obs = [ObstacleEstimate(o.name, np.array(o.position_m), np.zeros(3), np.array(o.size_m), "static")
+           for o in sc.obstacles]
+    g = sc.goal
+    if isinstance(g, WaypointGoalProgram):
+        wps = [np.array(p, float) for p in g.waypoints_m]
+    elif isinstance(g, PointGoalProgram):
+        wps = [np.array(g.point_m, float)]
+    else:
+        raise SystemExit(f"{name}: needs a point or waypoints goal, not {g.kind}")
+    plant = Plant(veh, x0=hover_state(tuple(sc.start_enu_m)))
+    lo, hi = np.array(sc.workspace.min_m), np.array(sc.workspace.max_m)
+    t, i, worst, out, passes, last_x, d_goal = 0.0, 0, np.inf, 0.0, 0, plant.pos_enu_m[0], []
+    while t < sc.duration_s and i < len(wps):
+        plan = planner.solve(plant.x, wps[i], obs)
+        plant.step(plan.u0.as_array(), PERIOD_S)
+        t += PERIOD_S
+        pq, pl = plant.pos_enu_m, plant.payload_pos_enu_m
+        out = max(out, float(np.max(np.r_[lo - pq, pq - hi, lo - pl, pl - hi])))
+        for o in obs:
+            h = o.size_m / 2
+            worst = min(worst, point_box_signed_distance(pq, o.center_enu_m, h) - veh.quad_radius_m,
+                        point_box_signed_distance(pl, o.center_enu_m, h) - veh.payload_radius_m,
+                        segment_box_signed_distance(pq, pl, o.center_enu_m, h)[0])
+        if len(wps) > 1:
+            if np.sign(pq[0]) != np.sign(last_x) and np.sign(pl[0]) == np.sign(pq[0]):
+                passes, last_x = passes + 1, pq[0]
+            if np.linalg.norm(pq - wps[i]) < 0.2:
+                i += 1
+        else:
+            d_goal.append(float(np.linalg.norm(pq - wps[0])))
+            if t > 1.0 and all(d < 0.2 for d in d_goal[-20:]):
+                break
+    if len(wps) == 1:
+        above = np.flatnonzero(np.array(d_goal) >= 0.2)
+        done = bool(d_goal) and d_goal[-1] < 0.2
+        res = f"time to goal {(above[-1] + 1) * PERIOD_S if len(above) else 0.0:.2f} s" if done else "goal not reached"
+    else:
+        res = f"waypoints {i}/{len(wps)}, passes {passes}"
+    return f"{name} {json.dumps(changes)}: {res}, least clearance {worst * 100:+.1f} cm, outside {out * 100:.0f} cm"
+
+
+if __name__ == "__main__":
+    print(fly(sys.argv[1], json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}), flush=True)
