@@ -353,7 +353,8 @@ class Onboard:
             landed=tel.landed, altitude_m=float(est.pos_enu_m[2]) if est is not None else None,
             mocap_age_s=self._mocap_age_s(now), planner_failures=self.planner.consecutive_failures,
             ground_link_age_s=link_age, goal_reached=goal_reached, has_goal=has_goal,
-            outside_workspace_m=outside, battery_low=0 <= tel.battery_remaining_pct < 15, command=cmd)
+            outside_workspace_m=outside, battery_low=0 <= tel.battery_remaining_pct < 15, command=cmd,
+            speed_m_s=float(np.linalg.norm(est.vel_enu_m_s)) if est is not None else 0.0)
         prev_state = self.fsm.state
         decision = self.fsm.update(inputs)
         for e in decision.events:
@@ -362,6 +363,8 @@ class Onboard:
                 and not (prev_state is FlightState.RETURN and self.hold_point is not None):  # that one is inside
             self.hold_point = self.goal.copy() if (self.goal is not None and goal_reached) \
                 else est.pos_enu_m.copy()
+            if prev_state is FlightState.TAKEOFF:  # settle at the take-off height, not where take-off ended
+                self.hold_point[2] = self.cfg.failsafe.takeoff_altitude_m
         if decision.state is FlightState.RETURN and prev_state is not FlightState.RETURN and est is not None:
             inset = np.minimum(self.cfg.failsafe.geofence_return_inset_m, (ws_hi - ws_lo) / 2)
             self.hold_point = np.clip(est.pos_enu_m, ws_lo + inset, ws_hi - inset)

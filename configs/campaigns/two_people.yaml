@@ -10,4 +10,9 @@ axes:
   - name: walkers
     values: [oblivious, aware]
     sets: [{}, {obstacles.0.keep_away_m: 1.0, obstacles.1.keep_away_m: 1.0}]
+# planner: "thesis" = the defaults; "people" = configs/planner/people.yaml (beta_o 0.35 m round people, the
+# refuge). Separation is always measured from the thesis' S_o (beta_o = 0.2 m).
+  - name: planner
+    values: [thesis, people]
+    sets: [{}, {planner.obstacles.person_buffer_m: 0.35, planner.refuge.enabled: true}]
 variants: [nominal, mismatch]

@@ -2,10 +2,10 @@
 
 The thesis' "pre-generated" method solves the whole task offline once (our optimiser with N = 200, here
 :func:`onboard.planner.baselines.pregenerate`: converged IPOPT, eq 28 also as a stage cost) and then
-"simply tracks it". Tracking is open-loop replay of the planned inputs (the baseline's own definition,
-:class:`~onboard.planner.baselines.PregeneratedTracker`), so no estimator or link is involved: the inputs
-go straight into :class:`sim_bridge.plant.Plant` (the same plant ``mavp sim`` flies, with the run's
-variant: under ``mismatch`` the parameter errors, 50 ms lag and wind act on the replay). Each run writes
+"simply tracks it". The tracker (:class:`~onboard.planner.baselines.PregeneratedTracker`, a time-varying
+LQR along the plan) runs at the scenario's control rate on the plant's true state, so no estimator or link
+is involved: its inputs go straight into :class:`sim_bridge.plant.Plant` (the same plant ``mavp sim``
+flies, with the run's variant: under ``mismatch`` the parameter errors, 50 ms lag and wind act on it). Each run writes
 ``runs/<case with method=pregenerated>/<variant>/seedNN/{run,metrics,eval}.json`` in the layout of the
 other runs (``metrics.json`` carries ``offline_s``), so the aggregation treats it like any other method.
 """
@@ -21,9 +21,9 @@ import numpy as np
 from mavp.eval.campaign import Campaign, RunSpec, expand
 from mavp.eval.derive import derive
 from mavp.sim.metrics import time_to_goal
-from mavp.sim.scenario import Scenario
+from mavp.sim.scenario import Scenario, planner_kind
 
-SAMPLE_S = 0.02
+SAMPLE_S = 0.01
 _PLANS: dict[str, Any] = {}
 
 
@@ -55,7 +55,8 @@ def fly_pregenerated(sc: Scenario, seed: int) -> tuple[dict[str, Any], dict[str,
     cfg = cfg.replace(workspace=ws, dt_s=1.0 / sc.rate_hz)
     assert sc.goal.kind == "point"
     goal = tuple(sc.goal.point_m)
-    obstacles = [ObstacleEstimate(o.name, np.asarray(o.position_m, float), np.zeros(3), np.asarray(o.size_m, float))
+    obstacles = [ObstacleEstimate(o.name, np.asarray(o.position_m, float), np.zeros(3), np.asarray(o.size_m, float),
+                                  planner_kind(o.kind))  # as the ground station says: the kind sets the field
                  for o in sc.obstacles if o.position_m is not None]
     x0 = hover_state(sc.start_enu_m)
     key = json.dumps([cfg.model_dump(mode="json"), sc.start_enu_m, goal,
@@ -68,8 +69,12 @@ def fly_pregenerated(sc: Scenario, seed: int) -> tuple[dict[str, Any], dict[str,
     rec = GroundTruthRecorder(plant.vehicle, sc.workspace)
     traj: list[dict[str, Any]] = []
     n = round(sc.duration_s / SAMPLE_S)
+    period = 1.0 / sc.rate_hz
+    next_tick, u = 0.0, np.zeros(3)
     for _ in range(n):
-        u = tracker.setpoint(plant.t_s + 1e-9).as_array()
+        if plant.t_s + 1e-9 >= next_tick:  # the tracker runs at the control rate, on the true state
+            u = tracker.setpoint(plant.t_s + 1e-9, plant.x).as_array()
+            next_tick += period
         plant.step(u, SAMPLE_S)
         world.step(SAMPLE_S)
         rec.record(plant.t_s, plant, world)

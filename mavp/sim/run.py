@@ -26,7 +26,7 @@ import yaml
 from mavp.flightlog import jsonable
 from mavp.sim.faults import FaultSpec, apply_to_configs, process_faults
 from mavp.sim.metrics import compute_metrics
-from mavp.sim.scenario import ResolvedScenario, Scenario, resolve_scenario
+from mavp.sim.scenario import ResolvedScenario, Scenario, planner_kind, resolve_scenario
 from mavp.zenoh_config import free_tcp_port, peer_config
 
 BRIDGE_STOP_S = 120.0  # a 30-minute flight's truth record is ~70 MB of JSON: writing it takes seconds, more when loaded
@@ -123,11 +123,10 @@ class SimRun:
             "failsafe": failsafe, "log": str(self.out / "onboard.mcap"), "lockstep": self.lockstep,
             **sc.onboard,
         }
-        kind = {"static": "static", "random_walk": "person"}
         ground = {
             "vehicle": self.vehicle_ns, "zenoh": {"listen": [hub], "connect": []},
             "mocap": {"kind": "sim" if self.mocap_via_ground else "mock"},
-            "obstacles": [{"name": o.name, "kind": kind.get(o.kind, "moving" if o.kind != "path" else "person"),
+            "obstacles": [{"name": o.name, "kind": planner_kind(o.kind),
                            "size_m": list(o.size_m)} for o in sc.obstacles],
             "goal": sc.goal.model_dump(mode="json"), "log_path": str(self.out / "ground.mcap"),
         }

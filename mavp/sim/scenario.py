@@ -53,6 +53,12 @@ ONBOARD_KEYS_SET_BY_SIM = frozenset({"vehicle", "namespace", "link", "zenoh_conn
 Vec3 = tuple[float, float, float]
 
 
+def planner_kind(world_kind: str) -> str:
+    """What the ground station tells the planner an obstacle of the simulator's kind is (``mavp.wire``):
+    ``static`` structure, a ``person`` (a random walker, a path follower) or a ``moving`` thing."""
+    return {"static": "static", "random_walk": "person", "path": "person"}.get(world_kind, "moving")
+
+
 class EndConfig(StrictModel):
     hold_at_goal_s: float = Field(2.0, ge=0, description="end this long after a point goal is reached [s]")
     land: bool = Field(True, description="land at the end and wait for touch-down")

@@ -114,9 +114,17 @@ class Planner:
     def seed(self, plan: PlanResult) -> None:
         """Warm-start the next solve from ``plan`` as it is (not shifted): for solving the same state
         again, e.g. a reference solve from another method's plan."""
+        self.seed_trajectory(plan.x_traj, plan.u_traj)
+
+    def seed_trajectory(self, x_traj: np.ndarray, u_traj: np.ndarray) -> None:
+        """Warm-start the next solve from a state trajectory (N+1, 16) and its inputs (N, 3), e.g. a
+        closed-loop flight of a shorter-horizon planner (the pre-generated baseline's initial guess)."""
         N = self.problem.N
-        self._seed = Iterate(X=np.array(plan.x_traj.T), U=np.array(plan.u_traj.T),
-                             S=np.zeros((NS, N + 1)))
+        X, U = np.asarray(x_traj, float), np.asarray(u_traj, float)
+        if X.shape != (N + 1, NX) or U.shape != (N, NU) or not (np.isfinite(X).all() and np.isfinite(U).all()):
+            raise PlannerInputError(f"a warm start needs finite ({N + 1}, {NX}) states and ({N}, {NU}) inputs, "
+                                    f"got {X.shape} and {U.shape}")
+        self._seed = Iterate(X=X.T.copy(), U=U.T.copy(), S=np.zeros((NS, N + 1)))
 
     def reset(self) -> None:
         """Forget the warm start, the remembered start and the failure count (e.g. after a mode change)."""

@@ -19,6 +19,10 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 | autopilot leaves GUIDED/GUIDED_NOGPS | immediately | PILOT: stop the setpoint stream |
 | battery low | (reported by autopilot) | LAND |
 | restarted while airborne in GUIDED | at start | HOVER: hold position where it is |
+
+After take-off the vehicle hovers at the take-off point until it is slower than
+``takeoff_settle_speed_m_s`` (at most ``takeoff_settle_timeout_s``) before it flies a goal: a task starts
+from rest, as the thesis' do, not from the take-off's climb.
 """
 
 from __future__ import annotations
@@ -89,6 +93,11 @@ class FailsafeConfig(StrictModel):
     geofence_return_inset_m: float = Field(0.3, ge=0, description="RETURN aims this far inside the workspace [m]")
     takeoff_altitude_m: float = Field(1.0, gt=0)
     takeoff_done_tolerance_m: float = Field(0.15, gt=0)
+    takeoff_settle_speed_m_s: float = Field(
+        0.1, ge=0, description="after take-off the vehicle hovers at the take-off point until slower than this "
+                               "before it flies a goal: a task starts from rest, as the thesis' tasks do [m/s]")
+    takeoff_settle_timeout_s: float = Field(
+        3.0, ge=0, description="... but waits at most this long (0: fly the goal at once) [s]")
 
 
 @dataclass(frozen=True)
@@ -106,6 +115,7 @@ class Inputs:
     outside_workspace_m: float = 0.0  # how far the estimate is outside the workspace box, 0 inside [m]
     battery_low: bool = False
     command: Command | None = None
+    speed_m_s: float = 0.0            # the estimate's quadrotor speed (take-off settling) [m/s]
 
 
 @dataclass(frozen=True)
@@ -129,6 +139,7 @@ class FlightStateMachine:
     _operator_hold: bool = False
     _takeoff_requested: bool = False
     _return_since_s: float | None = None
+    _settling: bool = False           # just took off: hover until settled before flying a goal
     events_log: list[tuple[float, str]] = field(default_factory=list)
 
     def _go(self, t: float, new: FlightState, why: str, events: list[str]) -> None:
@@ -234,6 +245,7 @@ class FlightStateMachine:
             alt = i.altitude_m
             if alt is not None and abs(alt - cfg.takeoff_altitude_m) < cfg.takeoff_done_tolerance_m:
                 self._go(i.t_s, FlightState.HOVER, f"take-off complete at {alt:.2f} m", ev)
+                self._settling = True
             elif i.t_s - self._entered_s > 15.0:
                 self._go(i.t_s, FlightState.LAND, "take-off timed out", ev)
                 return Decision(self.state, SetpointSource.NONE, Request.LAND, tuple(ev))
@@ -268,8 +280,11 @@ class FlightStateMachine:
         if self._link_lost and cfg.on_link_loss == "land":
             self._go(i.t_s, FlightState.LAND, "ground link lost", ev)
             return Decision(self.state, SetpointSource.NONE, Request.LAND, tuple(ev))
+        if self._settling and (self.state is not FlightState.HOVER or i.speed_m_s < cfg.takeoff_settle_speed_m_s
+                               or i.t_s - self._entered_s >= cfg.takeoff_settle_timeout_s):
+            self._settling = False
         if self.state is FlightState.HOVER and i.has_goal and not i.goal_reached and not self._operator_hold \
-                and not self._link_lost:
+                and not self._link_lost and not self._settling:
             self._go(i.t_s, FlightState.NMPC, "goal set", ev)
         elif self.state is FlightState.NMPC and (self._operator_hold or not i.has_goal):
             self._go(i.t_s, FlightState.HOVER, "no goal", ev)

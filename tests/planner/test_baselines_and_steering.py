@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from onboard.model import hover_state, step
-from onboard.planner.baselines import minimal_swing_config, pregenerate
+from onboard.planner.baselines import minimal_swing_config, nmpc_flight, pregenerate
 from onboard.planner.metrics import time_to_goal
-from onboard.planner.planner import Planner
+from onboard.planner.planner import Planner, PlannerInputError
 from onboard.planner.steering import steering_direction
+from onboard.planner.types import ObstacleEstimate
 
 from .conftest import person
 
@@ -72,3 +74,91 @@ def test_the_compiled_linearisation_gives_the_interpreted_plan(small_config, veh
     b = Planner(compiled, vehicle).solve(x0, goal, obs)
     np.testing.assert_allclose(b.u_traj, a.u_traj, atol=1e-9)
     assert b.cost == a.cost or abs(b.cost - a.cost) < 1e-9 * max(1.0, abs(a.cost))
+
+
+def _ttg(X: np.ndarray, goal, dt: float) -> float | None:
+    return time_to_goal(np.arange(1, X.shape[0]) * dt, X[1:, 6:9], goal)
+
+
+BOX_TASK = (hover_state((-1.5, 0.0, 1.0)), (1.5, 0.0, 1.0), person("box", 0.0, 0.05))
+
+
+@pytest.fixture(scope="module")
+def box_tracker(small_config, vehicle):
+    x0, goal, box = BOX_TASK
+    return pregenerate(small_config, vehicle, x0, goal, [box], horizon=100)
+
+
+def test_the_pregenerated_plan_arrives_before_the_nmpc_it_was_seeded_with(small_config, vehicle,
+                                                                          box_tracker) -> None:
+    """Table IV's order: the whole-task plan (seeded with the NMPC's own flight) beats the NMPC."""
+    x0, goal, box = BOX_TASK
+    X_nmpc, _ = nmpc_flight(small_config, vehicle, x0, goal, [box], 100)
+    tracker = box_tracker
+    assert tracker.plan.status.fresh and tracker.plan.max_slack < 1e-5
+    t_nmpc, t_pre = _ttg(X_nmpc, goal, small_config.dt_s), _ttg(tracker.plan.x_traj, goal, small_config.dt_s)
+    assert t_nmpc is not None and t_pre is not None and t_pre < t_nmpc - 0.1
+
+
+def test_the_pregenerated_plan_goes_through_a_gate_to_the_goal_not_to_the_gap(small_config, vehicle) -> None:
+    """A gate (pole + panel, the slalom's): the receding-horizon deadlock breaker would aim the plan at the
+    gap; the offline solve must aim at the goal."""
+    x0, goal = hover_state((-1.5, 0.0, 1.0)), (1.5, 0.0, 1.0)
+    gate = [ObstacleEstimate("pole", np.array([0.0, -0.15, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static"),
+            ObstacleEstimate("panel", np.array([0.0, 1.0, 1.3]), np.zeros(3), np.array([0.1, 1.0, 2.6]), "static")]
+    tracker = pregenerate(small_config, vehicle, x0, goal, gate, horizon=100)
+    X = tracker.plan.x_traj
+    assert tracker.plan.status.fresh and tracker.plan.max_slack < 1e-5
+    assert np.linalg.norm(X[-1, 6:9] - np.asarray(goal)) < 0.1
+    assert X[np.argmin(np.abs(X[:, 6])), 7] < -0.3  # crossed x = 0 through the gap, below the pole
+
+
+def test_tracking_the_pregenerated_plan_corrects_the_drift_of_replaying_it(vehicle, box_tracker) -> None:
+    """On a plant the plan was not made for (payload +20 %, cable +5 %, quadrotor +10 %), replaying the
+    inputs drifts off the plan; the LQR tracker follows it and reaches the goal."""
+    x0, goal, _ = BOX_TASK
+    tracker = box_tracker
+    wrong = vehicle.replace(mass_payload_kg=vehicle.mass_payload_kg * 1.2, cable_length_m=vehicle.cable_length_m * 1.05,
+                            mass_quad_kg=vehicle.mass_quad_kg * 1.1)
+    dt = tracker.dt_s
+
+    def fly(track: bool) -> tuple[float, np.ndarray]:
+        x, pos, worst = x0.copy(), [], 0.0
+        for k in range(140):
+            u = tracker.setpoint(k * dt, x if track else None).as_array()
+            x = step(x, u, dt, "rk2", wrong)
+            pos.append(x[6:9].copy())
+            ref = tracker.plan.x_traj[min(k + 1, tracker.plan.x_traj.shape[0] - 1), 6:9]
+            worst = max(worst, float(np.linalg.norm(x[6:9] - ref)))
+        return worst, np.array(pos)
+
+    drift_replay, _ = fly(False)
+    drift_track, pos = fly(True)
+    assert drift_track < 0.5 * drift_replay
+    assert time_to_goal(np.arange(1, 141) * dt, pos, goal) is not None
+    assert np.all(np.abs(tracker.setpoint(0.3, x0 + 1.0).as_array()) <= tracker.u_ub + 1e-12)  # clipped
+
+
+def test_a_warm_start_of_the_wrong_shape_is_refused(small_config, vehicle) -> None:
+    planner = Planner(small_config, vehicle)
+    N = planner.problem.N
+    with pytest.raises(PlannerInputError, match="warm start"):
+        planner.seed_trajectory(np.zeros((N, 16)), np.zeros((N, 3)))
+    with pytest.raises(PlannerInputError, match="warm start"):
+        planner.seed_trajectory(np.full((N + 1, 16), np.nan), np.zeros((N, 3)))
+
+
+def test_steering_may_be_blocked_by_the_collision_ellipse_instead_of_the_field_one(small_config, vehicle) -> None:
+    """``steering.ellipsoid``: a person 0.9 m beside the straight line covers it with S_e (beta_e 1.0), not
+    with S_o; with ``collision`` the straight line stays free."""
+    x0, goal = hover_state((-2.0, 0.0, 1.1)), np.array([2.0, 0.0, 1.1])
+    beside = [person("beside", 0.0, 0.9)]
+
+    def steer(ellipsoid: str) -> np.ndarray | None:
+        cfg = small_config.replace(steering={**small_config.steering.model_dump(), "enabled": True,
+                                             "ellipsoid": ellipsoid})
+        return Planner(cfg, vehicle).problem.parameters(x0, goal, x0[6:9], beside).steer_dir
+
+    by_o, by_e = steer("collision"), steer("expanded")
+    assert by_o is not None and np.allclose(by_o, [1.0, 0.0], atol=1e-12)
+    assert by_e is not None and not np.allclose(by_e, [1.0, 0.0], atol=1e-3)

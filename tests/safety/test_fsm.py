@@ -19,12 +19,12 @@ BASE = Inputs(t_s=0.0, autopilot_mode="GUIDED", armed=False, landed=True, altitu
               planner_failures=0, ground_link_age_s=0.05, goal_reached=False, has_goal=False)
 
 
-def _fly_to_hover(fsm: FlightStateMachine) -> float:
+def _fly_to_hover(fsm: FlightStateMachine, speed_m_s: float = 0.0) -> float:
     d = fsm.update(replace(BASE, command=Command.TAKEOFF))
     assert d.state is FlightState.ARMING and d.request is Request.ARM
     d = fsm.update(replace(BASE, t_s=0.1, armed=True))
     assert d.state is FlightState.TAKEOFF and d.request is Request.TAKEOFF
-    d = fsm.update(replace(BASE, t_s=2.0, armed=True, landed=False, altitude_m=1.02))
+    d = fsm.update(replace(BASE, t_s=2.0, armed=True, landed=False, altitude_m=1.02, speed_m_s=speed_m_s))
     assert d.state is FlightState.HOVER and d.setpoint is SetpointSource.POSITION_HOLD
     return 2.0
 
@@ -39,6 +39,26 @@ def test_the_thesis_sequence_idle_armed_takeoff_hover_nmpc_land() -> None:
     assert d.state is FlightState.LAND and d.request is Request.LAND and d.setpoint is SetpointSource.NONE
     d = fsm.update(replace(air, t_s=t + 3.0, autopilot_mode="LAND", landed=True, armed=False))
     assert d.state is FlightState.LANDED
+
+
+def test_after_take_off_a_goal_waits_until_the_vehicle_has_settled() -> None:
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm, speed_m_s=0.8)  # take-off is complete within 0.15 m of its height, still climbing
+    climbing = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True, speed_m_s=0.6)
+    d = fsm.update(replace(climbing, t_s=t + 0.05))
+    assert d.state is FlightState.HOVER and d.setpoint is SetpointSource.POSITION_HOLD  # still climbing
+    d = fsm.update(replace(climbing, t_s=t + 0.5, speed_m_s=0.05))
+    assert d.state is FlightState.NMPC  # at rest: the task starts
+    # the wait is bounded: a vehicle that never settles flies its goal after takeoff_settle_timeout_s
+    fsm = FlightStateMachine(FailsafeConfig(takeoff_settle_timeout_s=1.0))
+    t = _fly_to_hover(fsm, speed_m_s=0.8)
+    assert fsm.update(replace(climbing, t_s=t + 0.9)).state is FlightState.HOVER
+    assert fsm.update(replace(climbing, t_s=t + 1.0)).state is FlightState.NMPC
+    # only the first goal after take-off waits: a later hover (the goal reached) flies the next one at once
+    d = fsm.update(replace(climbing, t_s=t + 2.0, goal_reached=True))
+    assert d.state is FlightState.NMPC
+    assert fsm.update(replace(climbing, t_s=t + 2.1, has_goal=False)).state is FlightState.HOVER
+    assert fsm.update(replace(climbing, t_s=t + 2.2)).state is FlightState.NMPC
 
 
 def test_stale_mocap_holds_level_then_lands() -> None:

@@ -7,11 +7,13 @@ import os
 import signal
 from pathlib import Path
 
+import numpy as np
 import zenoh
 from pymavlink import mavutil
 
 from mavp.flightlog import read_records
 from mavp.wire import GoalRequest, encode, key, mocap_key
+from onboard.model.layout import POS, VEL
 from tests.stack._stack import events, running_stack, scenario, wait_for
 
 MAV = mavutil.mavlink
@@ -59,6 +61,9 @@ def test_the_stack_flies_refuses_bad_goals_and_input_and_yields_to_the_pilot(tmp
     cycles = _cycles(tmp_path / "onboard.mcap")
     flying = [c for c in cycles if c["state"] == "nmpc"]
     assert flying and all(c["setpoint"] is not None for c in flying)
+    # the task starts from rest at the take-off height (1.0 m), not from the take-off's climb at 0.85 m
+    x = np.asarray(flying[0]["estimate"]["x"])
+    assert abs(x[POS][2] - 1.0) < 0.1 and np.linalg.norm(x[VEL]) < 0.1
     first_pilot = next(i for i, c in enumerate(cycles) if c["state"] == "pilot")
     after = cycles[first_pilot:]
     assert len(after) > 10 and all(c["setpoint"] is None for c in after)
