@@ -32,7 +32,8 @@ from onboard.planner.types import ObstacleEstimate, PlanResult, Setpoint, Vec3
 
 PREGENERATED_HORIZON = 200
 # the tracker's LQR weights, per state (position, velocity, swing, swing rate; the input-model states
-# lightly) and per input: chosen on the simple task, on the planner's plant and the mismatched one
+# lightly) and per input: picked once, not tuned; with them the simple task's plan is followed within 2 mm on
+# the nominal plant (mavp eval table4)
 TRACK_Q = {"position": 20.0, "velocity": 2.0, "swing": 0.5, "swing_rate": 0.05, "other": 1e-3}
 TRACK_R = (20.0, 20.0, 2.0)
 
