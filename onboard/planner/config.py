@@ -140,9 +140,6 @@ class Steering(StrictModel):
     directions: int = Field(default=8, ge=3, le=72, description="n_d candidate directions")
     range_m: float = Field(default=3.5, gt=0, description="free-direction look-ahead range")
     speed_eps_m_s: float = Field(default=0.1, gt=0, description="smoothing of the heading at v = 0")
-    ellipsoid: Literal["collision", "expanded"] = Field(
-        default="expanded", description="which projected ellipse blocks a direction: S_e (default) or S_o; the "
-                                        "thesis says 'obstacle ellipsoids' (README: head-on, both measured)")
 
 
 class Refuge(StrictModel):

@@ -364,7 +364,7 @@ class PlannerProblem:
         kept, dropped = self.select(p_q, obstacles)
         P[L.w_wall] = w["wall_field"] if any(o.kind != "static" for o in kept) else 0.0  # people about only
         t = np.arange(N + 1) * self.dt
-        axes_e, axes_o = [], []
+        axes_e = []
         for j in range(self.K):
             o0 = L.slot(j)
             if j < len(kept):
@@ -387,15 +387,13 @@ class PlannerProblem:
                     P[o0 + 6:o0 + 8] += grow[None, :]  # the cable's S_o
                 P[o0 + 12] = 1.0
                 axes_e.append(ax_e)
-                axes_o.append(ax_o)
             else:
                 P[o0:o0 + 3] = PARKED_CENTER[:, None]
                 P[o0 + 3:o0 + 12] = 1.0
                 P[o0 + 12] = 0.0
         steer = None
         if cfg.steering.enabled and w["steering"] > 0:
-            blocking = axes_o if cfg.steering.ellipsoid == "collision" else axes_e
-            steer = steering_direction(p_q, goal, [o.center_enu_m for o in kept], blocking,
+            steer = steering_direction(p_q, goal, [o.center_enu_m for o in kept], axes_e,
                                        cfg.steering.directions, cfg.steering.range_m)
         if steer is not None:
             P[L.w_steer] = w["steering"]

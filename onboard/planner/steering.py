@@ -36,7 +36,7 @@ def steering_direction(p_q: np.ndarray, goal: np.ndarray, centers: Sequence[np.n
                        axes: Sequence[np.ndarray], n_directions: int, range_m: float) -> np.ndarray | None:
     """Unit 2-vector of gamma* (eq 30), or None when every direction is blocked or the goal is here.
 
-    ``centers``/``axes`` are 3-D ellipsoid centres and semi-axes (S_e or S_o); only their x, y parts are used.
+    ``centers``/``axes`` are 3-D ellipsoid centres and semi-axes (S_e); only their x, y parts are used.
     """
     origin = np.asarray(p_q, float)[:2]
     to_goal = np.asarray(goal, float)[:2] - origin

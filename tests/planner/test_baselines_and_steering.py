@@ -146,19 +146,3 @@ def test_a_warm_start_of_the_wrong_shape_is_refused(small_config, vehicle) -> No
         planner.seed_trajectory(np.zeros((N, 16)), np.zeros((N, 3)))
     with pytest.raises(PlannerInputError, match="warm start"):
         planner.seed_trajectory(np.full((N + 1, 16), np.nan), np.zeros((N, 3)))
-
-
-def test_steering_may_be_blocked_by_the_collision_ellipse_instead_of_the_field_one(small_config, vehicle) -> None:
-    """``steering.ellipsoid``: a person 0.9 m beside the straight line covers it with S_e (beta_e 1.0), not
-    with S_o; with ``collision`` the straight line stays free."""
-    x0, goal = hover_state((-2.0, 0.0, 1.1)), np.array([2.0, 0.0, 1.1])
-    beside = [person("beside", 0.0, 0.9)]
-
-    def steer(ellipsoid: str) -> np.ndarray | None:
-        cfg = small_config.replace(steering={**small_config.steering.model_dump(), "enabled": True,
-                                             "ellipsoid": ellipsoid})
-        return Planner(cfg, vehicle).problem.parameters(x0, goal, x0[6:9], beside).steer_dir
-
-    by_o, by_e = steer("collision"), steer("expanded")
-    assert by_o is not None and np.allclose(by_o, [1.0, 0.0], atol=1e-12)
-    assert by_e is not None and not np.allclose(by_e, [1.0, 0.0], atol=1e-3)
