@@ -7,8 +7,9 @@
   thesis' pre-generated plan arrives *earlier* than the NMPC (2.25 s vs 2.65 s); so the offline problem
   also carries eq 28 as a stage cost (``weights.navigation_stage``, default 1.0 here);
   (ii) the initial guess is the NMPC's own closed-loop flight on the planner's model (N = 18, 200 periods):
-  from hover with zero inputs IPOPT needed ~10x longer on the simple task and found no way through the
-  slalom at all; the guess's flight is part of the offline time;
+  from hover with zero inputs IPOPT needed ~10x longer on the simple task; the guess's flight is part of the
+  offline time. The receding horizon's deadlock breaker is off for the offline solve (it aimed the whole plan
+  at the slalom's first gap, and the plan never reached the goal);
   (iii) "tracked" is a time-varying LQR on the planner's model linearised along the plan
   (:func:`tracking_gains`), fed the plant's state: on the planner's own plant it replays the plan, and
   under model mismatch it corrects the drift an open-loop replay cannot (the replay without gains is still
