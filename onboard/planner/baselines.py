@@ -7,9 +7,10 @@
   thesis' pre-generated plan arrives *earlier* than the NMPC (2.25 s vs 2.65 s); so the offline problem
   also carries eq 28 as a stage cost (``weights.navigation_stage``, default 1.0 here);
   (ii) the initial guess is the NMPC's own closed-loop flight on the planner's model (N = 18, 200 periods):
-  from hover with zero inputs IPOPT needed ~10x longer on the simple task; the guess's flight is part of the
-  offline time. The receding horizon's deadlock breaker is off for the offline solve (it aimed the whole plan
-  at the slalom's first gap, and the plan never reached the goal);
+  from hover with zero inputs the simple task took 3x as long off-line, to the same plan
+  (``python -m tools.pregen_offline simple_task --cold``); the guess's flight is part of the offline time.
+  The receding horizon's deadlock breaker is off for the offline solve (it aimed the whole plan at the
+  slalom's first gap, and the plan never reached the goal);
   (iii) "tracked" is a time-varying LQR on the planner's model linearised along the plan
   (:func:`tracking_gains`), fed the plant's state: on the planner's own plant it replays the plan, and
   under model mismatch it corrects the drift an open-loop replay cannot (the replay without gains is still
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import solve_discrete_are
 
 from onboard.model.layout import NU, NX, POS, SWING, SWING_RATE, VEL
 from onboard.model.params import VehicleParams
@@ -33,8 +35,8 @@ from onboard.planner.types import ObstacleEstimate, PlanResult, Setpoint, Vec3
 
 PREGENERATED_HORIZON = 200
 # the tracker's LQR weights, per state (position, velocity, swing, swing rate; the input-model states
-# lightly) and per input: picked once, not tuned; with them the simple task's plan is followed within 2 mm on
-# the nominal plant (mavp eval table4)
+# lightly) and per input: picked once, not tuned; with them the simple task's plan is followed within 2.4 mm on
+# the nominal plant (python -m tools.pregen_offline simple_task)
 TRACK_Q = {"position": 20.0, "velocity": 2.0, "swing": 0.5, "swing_rate": 0.05, "other": 1e-3}
 TRACK_R = (20.0, 20.0, 2.0)
 
@@ -106,14 +108,7 @@ def tracking_gains(planner: Planner, plan: PlanResult, q: dict[str, float] | Non
 
     n = plan.u_traj.shape[0]
     A, B = ab(plan.x_traj[-1], np.zeros(NU))
-    P = Qm.copy()
-    for _ in range(2000):  # the end's Riccati equation, by iteration
-        K = gain(A, B, P)
-        P_next = Qm + A.T @ P @ (A - B @ K)
-        if np.max(np.abs(P_next - P)) < 1e-9 * max(1.0, float(np.max(np.abs(P)))):
-            P = P_next
-            break
-        P = P_next
+    P = np.asarray(solve_discrete_are(A, B, Qm, R))  # the plan's end: the infinite-horizon Riccati solution
     K_all = np.zeros((n + 1, NU, NX))
     K_all[n] = gain(A, B, P)
     for k in range(n - 1, -1, -1):
