@@ -20,12 +20,12 @@ from mavp.eval.realism import apply_variant
 from mavp.sim.metrics import time_to_goal
 from mavp.sim.scenario import load_scenario, planner_kind
 from onboard.model import hover_state, load_vehicle
-from onboard.planner.baselines import pregenerate
+from onboard.planner.baselines import PregeneratedTracker, pregenerate
 from onboard.planner.config import load_planner_config
 from onboard.planner.types import ObstacleEstimate
 
 
-def plan_ttg(tracker, goal: np.ndarray) -> float | None:  # type: ignore[no-untyped-def]
+def plan_ttg(tracker: PregeneratedTracker, goal: np.ndarray) -> float | None:
     X = tracker.plan.x_traj
     return time_to_goal(np.arange(X.shape[0]) * tracker.dt_s, X[:, 6:9], tuple(goal), 0.0)
 
