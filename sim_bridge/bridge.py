@@ -6,7 +6,8 @@ frames fall on their exact grid):
     autopilot.update(truth) -> u;  plant.step(u);  world.step;  GroundTruthRecorder.record;
     mocap.capture; publish the mocap frames now due (Zenoh, if endpoints are configured)
 
-then the MAVLink streams due on simulated time are sent. Commands are applied when they arrive, at the
+then the MAVLink streams due on simulated time are sent (after every step, also when a real-time loop
+that fell behind steps several at once, so each goes out stamped at the time it was due). Commands are applied when they arrive, at the
 current simulated time.
 
 Clocks
@@ -256,11 +257,11 @@ class Bridge:
                 self.overruns += 1
                 sim0 += target - self.plant.t_s - dt
                 target = self.plant.t_s + dt
-            stepped = False
+            # streams are sent after every step, not once per batch: a loop that fell behind (a loaded
+            # machine, a high --speed) steps several periods at once, and each stream must still go out
+            # stamped at the simulated time it was due, not at the batch's end
             while self.plant.t_s + dt <= target + 1e-9 and not self.stop_requested:
                 self.advance(dt)
-                stepped = True
-            if stepped:
                 self.server.send_streams(self.snapshot())
             next_wall = wall0 + (self.plant.t_s + dt - sim0) / self.speed
             self._wait_input(min(next_wall - time.monotonic(), 0.05))

@@ -132,7 +132,9 @@ def test_streams_follow_simulated_time_and_truth_is_written_with_clearances(tmp_
     assert report["clearance"]["min_clearance_by_obstacle_m"]["quad"]["pillar"] == pytest.approx(0.10, abs=1e-6)
     g = c.last["GLOBAL_POSITION_INT"]
     assert g.lat == pytest.approx(51.9906e7, abs=2) and g.relative_alt == 0
-    assert 80 <= np.median(np.diff(times)) <= 120            # 10 Hz of simulated time
+    # 10 Hz of simulated time, every interval, also when the loop fell behind and stepped several periods
+    # at once (streams go out after each step, stamped when due; the first interval may be shorter)
+    assert np.all(np.diff(times)[1:] == 100), np.diff(times)
 
 
 def test_a_misspelled_config_key_stops_the_bridge_with_the_legal_keys(tmp_path):
