@@ -7,8 +7,8 @@ frames fall on their exact grid):
     mocap.capture; publish the mocap frames now due (Zenoh, if endpoints are configured)
 
 then the MAVLink streams due on simulated time are sent (after every step, also when a real-time loop
-that fell behind steps several at once, so each goes out stamped at the time it was due). Commands are applied when they arrive, at the
-current simulated time.
+that fell behind steps several at once, so each goes out stamped at the time it was due). Commands are
+applied when they arrive, at the current simulated time.
 
 Clocks
 ------
