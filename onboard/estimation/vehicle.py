@@ -126,9 +126,14 @@ class VehicleEstimator:
         ua = np.asarray(u, float).ravel()
         if ua.size != NU or not np.all(np.isfinite(ua)) or not math.isfinite(t_s):
             raise EstimatorInputError(f"command must be {NU} finite numbers at a finite time, got {u}")
-        if self._cmd_t and t_s < self._cmd_t[-1]:
-            raise EstimatorInputError(f"command at {t_s} s is older than the last one ({self._cmd_t[-1]} s)")
-        self._cmd_t.append(float(t_s) + self.config.command_latency_s)
+        # compared where they are stored, at their execution times (sent + latency): comparing the send time
+        # with the last execution time refused ~1 in 5 commands by rounding when the latency equals the
+        # control period (t_k+1 = t_k + 0.05 < fl(t_k + 0.05) on the k * 0.05 grid)
+        t_exec = float(t_s) + self.config.command_latency_s
+        if self._cmd_t and t_exec < self._cmd_t[-1]:
+            raise EstimatorInputError(f"command at {t_s} s is older than the last one "
+                                      f"({self._cmd_t[-1] - self.config.command_latency_s} s)")
+        self._cmd_t.append(t_exec)
         self._cmd_u.append(ua)
 
     def update_mocap(self, vehicle_pose: MocapPose, payload: MocapPose | None = None) -> bool:

@@ -17,7 +17,7 @@ from onboard.estimation import measurement as measurement_module
 from onboard.estimation import ukf as ukf_module
 from onboard.estimation import vehicle as vehicle_module
 from onboard.estimation.config import EstimatorConfig, load_estimator_config
-from onboard.estimation.vehicle import EstimatorNotReady, VehicleEstimator
+from onboard.estimation.vehicle import EstimatorInputError, EstimatorNotReady, VehicleEstimator
 from onboard.model.layout import POS, QD, SWING_RATE, VEL
 from onboard.model.params import default_vehicle
 
@@ -129,6 +129,17 @@ def test_a_look_ahead_estimate_commits_nothing_and_equals_an_explicit_prediction
     est.predict_to(t_last + 0.1)
     np.testing.assert_allclose(est.estimate().x, ahead.x, atol=1e-12)
     assert ahead.vel_enu_m_s[0] > 0  # the held pitch command accelerates it east
+
+
+def test_commands_on_the_control_grid_are_all_kept_when_the_latency_equals_the_period() -> None:
+    # the loop sends at k * 0.05 s; with a 50 ms latency the execution time of one command is the send time
+    # of the next, where rounding once refused ~1 in 5 of them (mismatch runs: "older than the last one")
+    est = VehicleEstimator(DEFAULT.model_copy(update={"command_latency_s": 0.05}), default_vehicle())
+    for k in range(400):
+        est.record_command(k * 0.05, (0.01 * (k % 7), 0.0, 0.0))
+    assert len(est._cmd_t) == 400 and np.all(np.diff(est._cmd_t) > 0)
+    with pytest.raises(EstimatorInputError, match="older than the last one"):
+        est.record_command(399 * 0.05 - 1e-3, (0.0, 0.0, 0.0))
 
 
 def test_the_gates_nis_is_the_innovation_filterpy_uses() -> None:
