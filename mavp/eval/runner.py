@@ -5,7 +5,9 @@ run's scenario and seed, writing ``metrics.json`` and its logs into its own dire
 derives ``eval.json`` (:mod:`mavp.eval.derive`) from ``truth.json``. A run is *done* when its
 ``metrics.json`` parses with every key :data:`REQUIRED_KEYS`, its outcome is not "aborted" (a process of the
 run failed: flown again on resume) and its ``eval.json`` exists; a directory of a run that is not done
-(interrupted, aborted) is cleared and the run flown again. With 2 cores, ``jobs = 2`` keeps
+(interrupted, aborted) is cleared and the run flown again. A run aborted because a process could not bind
+its loopback port (another process took it between choice and bind: two campaigns at once) is flown again
+at once on fresh ports, up to :data:`START_ATTEMPTS` times. With 2 cores, ``jobs = 2`` keeps
 both busy (each run's three processes take turns under lock-step).
 """
 
@@ -25,6 +27,14 @@ from mavp.eval.derive import derive
 
 REQUIRED_KEYS = ("scenario", "seed", "outcome", "reached_goal", "time_to_goal_s", "collisions",
                  "workspace_breaches", "min_clearance_m", "planner", "loop")
+
+
+START_ATTEMPTS = 3  # a run whose process could not bind its loopback port is flown again, this often at most
+
+
+def _port_race(metrics: dict[str, Any]) -> bool:
+    outcome = str(metrics.get("outcome", ""))
+    return outcome.startswith("aborted") and "Address already in use" in outcome
 
 
 def run_done(run_dir: Path) -> bool:
@@ -88,7 +98,15 @@ def execute(spec: RunSpec, out_dir: Path, pass_plane_x: float | None = None,
         "case": spec.case, "case_values": spec.case_values, "variant": spec.variant, "seed": spec.seed,
         "scenario": spec.scenario.model_dump(mode="json")}, indent=1))
     t0 = time.monotonic()
-    metrics = SimRun(spec.scenario, run_dir, spec.seed, lockstep=True, quiet=True).run()
+    for attempt in range(START_ATTEMPTS):
+        metrics = SimRun(spec.scenario, run_dir, spec.seed, lockstep=True, quiet=True).run()
+        if not _port_race(metrics) or attempt == START_ATTEMPTS - 1:
+            break
+        # another process took the loopback port between choosing it and binding it: not a result of
+        # the run, so fly it again on fresh ports, from a clean directory
+        for f in run_dir.iterdir():
+            if f.name != "run.json":
+                shutil.rmtree(f) if f.is_dir() else f.unlink()
     ev = derive_run(run_dir, pass_plane_x)
     if not keep_logs:
         for name in ("ground.mcap", "onboard.mcap"):

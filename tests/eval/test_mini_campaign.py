@@ -50,3 +50,34 @@ def test_a_two_run_campaign_flies_reports_and_resumes_without_flying_again(tmp_p
     again = CliRunner().invoke(_app(), args)
     assert again.exit_code == 0, again.output
     assert json.loads(again.output.splitlines()[0]) == {"runs": 2, "flown": 0, "skipped": 2, "wall_s": 0.0}
+
+
+def test_a_run_whose_loopback_port_was_taken_is_flown_again_on_a_fresh_port(tmp_path: Path, monkeypatch) -> None:
+    import socket
+
+    import mavp.sim.run as sim_run
+    from mavp.eval.campaign import expand, load_campaign
+    from mavp.eval.runner import execute
+
+    taken = socket.socket(socket.AF_INET, socket.SOCK_STREAM)   # another process' listener on "our" port
+    taken.bind(("127.0.0.1", 0))
+    taken.listen()
+    chosen: list[int] = []
+    real = sim_run.free_tcp_port
+
+    def first_taken() -> int:
+        chosen.append(taken.getsockname()[1] if not chosen else real())
+        return chosen[-1]
+
+    monkeypatch.setattr(sim_run, "free_tcp_port", first_taken)
+    campaign, path = load_campaign(CONFIG_DIR / "campaigns" / "smoke.yaml")
+    spec = next(s for s in expand(campaign, path) if s.variant == "nominal")
+    try:
+        summary = execute(spec, tmp_path)
+    finally:
+        taken.close()
+    assert len(chosen) == 2 and chosen[0] != chosen[1]                  # the ground could not bind, then did
+    assert summary["outcome"] == "completed", summary
+    d = tmp_path / spec.rel_dir
+    assert "Address already in use" not in (d / "ground.out").read_text()
+    assert json.loads((d / "metrics.json").read_text())["outcome"] == "completed"
