@@ -403,7 +403,7 @@ class Onboard:
             except (LinkError, ValueError) as exc:
                 self._event(f"setpoint not sent: {exc}")
         else:
-            self._record_command(now, np.zeros(3))
+            self._record_command(now, self._autopilot_own_command(est))
         latency_ms = math.nan
         pose = self._last_vehicle_pose
         if sent and pose is not None and pose.capture_unix_s is not None:
@@ -423,6 +423,17 @@ class Onboard:
         # lock-step: advance simulated time once there is a flight (or an armed vehicle to take over)
         self._stepping = self._stepping or decision.state is not FlightState.IDLE or tel.armed
         return decision
+
+    def _autopilot_own_command(self, est: Estimate | None) -> np.ndarray:
+        """What the estimator's input model is told while we send no setpoint (take-off, landing, the
+        pilot): level, and a climb-rate command equal to the climb rate seen. The autopilot then flies its
+        own position controller; a zero command told the input model that a take-off climbing at 0.8 m/s
+        was about to stop, and the plan that took over from that state braked too hard (the vehicle sank
+        0.2 m after the take-off, the payload to the floor)."""
+        if est is None:
+            return np.zeros(3)
+        lim = self.planner_config.limits.climb_rate_max_m_s
+        return np.array([0.0, 0.0, float(np.clip(est.vel_enu_m_s[2], -lim, lim))])
 
     def _record_command(self, now: float | None, u: np.ndarray) -> None:
         """Tell the estimator what was commanded; a refused command is an event, never a crash."""

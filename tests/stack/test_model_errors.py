@@ -1,10 +1,13 @@
-"""The two model errors the onboard process corrects for, each flown by the real three-process stack.
+"""The model errors the onboard process corrects for, each flown by the real three-process stack.
 
 * A known actuation lag (``onboard.actuation_lag_s``): the planner plans from the state the setpoints already
   sent lead to by the time the new one acts. Table IV's simple task with a 0.25 s lag in the simulated vehicle
   (at 0.2 s the globalised RTI nearly copes without it: 4.8 s blind, 3.3 s told; at 0.1 s 3.1 / 3.2 s).
 * A steady external force (wind): the estimator's force states hand it to the planner's model
   (``onboard.use_disturbance_estimate``), so the vehicle settles on the goal instead of short of it.
+* Commands it does not know: while the autopilot flies its own take-off, the estimator's input model is told
+  the climb rate it sees (not a zero command), so the planner that takes over knows the climb is the
+  autopilot's and does not brake it into a sink.
 """
 
 from __future__ import annotations
@@ -55,3 +58,18 @@ def test_a_steady_wind_is_estimated_and_planned_against(tmp_path: Path) -> None:
     # eq 28 against eq 32, not an estimation error: the ~2 deg of tilt the wind needs cost w_in |u|^2 N
     # ~ 2.6e-4 over the horizon, comparable with a 4.5 cm terminal offset normalised by the 3 m task
     assert offset[True] < 0.06 and offset[True] < 0.5 * offset[False], offset
+
+
+def test_the_planner_takes_over_from_the_take_off_without_a_sink(tmp_path: Path) -> None:
+    """The thesis' many-movers start and goal, no obstacles: from hover at 1.0 m, 5.4 m away. Told a zero
+    command during the take-off, the estimator's climb model expected the 0.8 m/s climb to stop at once; the
+    hover that settles the take-off braked on that belief and the vehicle sank to 0.80 m in the mission's
+    first second (the payload, 0.77 m below, 3 cm off the floor), which eq 28 normalised by 5.4 m hardly
+    prices (measured: 0.82 m; with the climb rate seen as the command: 1.02 m)."""
+    m = _fly(tmp_path, "diagonal", hold_s=0.5, start_enu_m=[-2.5, -1.0, 1.0],
+             goal={"kind": "point", "point_m": [2.5, 1.0, 1.0]}, obstacles=[], duration_s=8.0)
+    assert m["reached_goal"], m["outcome"]
+    traj = json.loads((tmp_path / "diagonal" / "truth.json").read_text())["trajectory"]
+    t0 = m["mission_start_s"]  # the planner takes the goal over (after the take-off and its settling)
+    first = np.array([r["pos_enu_m"][2] for r in traj if t0 <= r["t_s"] <= t0 + 1.5])
+    assert first.size > 10 and first.min() > 0.93, first.min()
