@@ -131,6 +131,7 @@ class Onboard:
         self.goal_id = -1
         self.hold_point: np.ndarray | None = None
         self.last_plan: PlanResult | None = None
+        self._tail: tuple[float, np.ndarray] | None = None  # the last fresh plan's time and inputs (HOLD)
         self.events: deque[tuple[float, str]] = deque(maxlen=1000)  # the log keeps them all
         self._pending: dict[int, dict[str, wire.MocapPose]] = {}
         self._lock = threading.RLock()          # estimator, tracker, pending frames: mocap thread vs loop
@@ -375,7 +376,7 @@ class Onboard:
         setpoint: Setpoint | None = None
         plan: PlanResult | None = None
         if decision.setpoint is SetpointSource.LEVEL_HOLD:
-            setpoint = Setpoint(0.0, 0.0, 0.0)
+            setpoint = self._hold_setpoint(now)
         elif decision.setpoint in (SetpointSource.PLANNER, SetpointSource.POSITION_HOLD) and est is not None:
             target = self.goal if decision.setpoint is SetpointSource.PLANNER else self.hold_point
             if target is None:
@@ -392,6 +393,8 @@ class Onboard:
                 self.stats.planner_failures += 1
             setpoint = plan.u0
             self.last_plan = plan
+            if plan.status.fresh:
+                self._tail = (now or 0.0, plan.u_traj.copy())
         sent = False
         if setpoint is not None and self._yaw_ned is not None:
             try:
@@ -423,6 +426,19 @@ class Onboard:
         # lock-step: advance simulated time once there is a flight (or an armed vehicle to take over)
         self._stepping = self._stepping or decision.state is not FlightState.IDLE or tel.armed
         return decision
+
+    def _hold_setpoint(self, now: float | None) -> Setpoint:
+        """HOLD: the rest of the last fresh plan while it lasts, then level at zero climb rate.
+
+        The plan was made from a trusted state at most a few cycles ago and brakes inside the workspace and
+        clear of the obstacles as predicted; levelling at once let a vehicle caught at 2 m/s drift 2 m under
+        drag in a 1.5 s mocap outage, its payload to the end wall."""
+        if self._tail is not None and now is not None:
+            t_plan, u = self._tail
+            k = round((now - t_plan) / self.planner_config.dt_s)
+            if 1 <= k < len(u):
+                return Setpoint(*(float(v) for v in u[k]))
+        return Setpoint(0.0, 0.0, 0.0)
 
     def _autopilot_own_command(self, est: Estimate | None) -> np.ndarray:
         """What the estimator's input model is told while we send no setpoint (take-off, landing, the

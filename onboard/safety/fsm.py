@@ -10,7 +10,7 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 
 | trigger | default | action |
 | --- | --- | --- |
-| mocap stale | > 0.2 s | HOLD: level attitude, zero climb, until fresh again |
+| mocap stale | > 0.2 s | HOLD: the rest of the last plan (the loop), then level, zero climb, until fresh again |
 | mocap stale | > 1.0 s | LAND |
 | planner failing k times in a row | k = 5 | HOLD; still failing after 2 s -> LAND |
 | ground link lost | > 1.0 s | finish the current goal, then hover (``on_link_loss: hover``) or land (``land``) |
@@ -51,7 +51,7 @@ class FlightState(StrEnum):
 
 class SetpointSource(StrEnum):
     NONE = "none"          # send nothing (the autopilot flies itself, or a pilot does)
-    LEVEL_HOLD = "level"   # level attitude, zero climb rate
+    LEVEL_HOLD = "level"   # the loop flies the rest of the last fresh plan, then level attitude, zero climb rate
     PLANNER = "planner"    # the NMPC's first input
     POSITION_HOLD = "position"  # hover at the hold point (the planner with the goal at the hold point)
 

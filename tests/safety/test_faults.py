@@ -33,6 +33,25 @@ def _has(texts: list[str], *words: str) -> bool:
     return any(all(w in t for w in words) for t in texts)
 
 
+LEVEL = {"pitch_cmd_rad": 0.0, "roll_cmd_rad": 0.0, "climb_rate_cmd_m_s": 0.0}
+
+
+def _hold_flies_the_plan_tail_then_level(cycles: list[dict], horizon_s: float = 18 * 0.05) -> None:
+    """HOLD flies the rest of the last fresh plan (it was flying: the first HOLD setpoint is not level),
+    and is level from one horizon after that plan on."""
+    for i, c in enumerate(cycles):
+        if c["state"] != "hold" or cycles[i - 1]["state"] == "hold":
+            continue
+        planned = max(k for k in range(i) if cycles[k].get("plan") is not None)
+        assert c["setpoint"] != LEVEL
+        t_end = cycles[planned]["t_s"] + horizon_s
+        for h in cycles[i:]:
+            if h["state"] != "hold":
+                break
+            if h["t_s"] >= t_end - 1e-6:
+                assert h["setpoint"] == LEVEL, h
+
+
 def _landed(run: Path) -> bool:
     truth = json.loads((run / "truth.json").read_text())
     return truth["final"]["pos_enu_m"][2] < 0.05
@@ -48,8 +67,7 @@ def test_a_half_second_mocap_dropout_holds_level_then_resumes(tmp_path: Path) ->
     assert _has(texts, "->hold", "mocap stale") and _has(texts, "recovered from mocap stale")
     assert not _has(texts, "->land", "mocap")
     assert m["reached_goal"]
-    assert all(c["setpoint"] == {"pitch_cmd_rad": 0.0, "roll_cmd_rad": 0.0, "climb_rate_cmd_m_s": 0.0}
-               for c in cycles if c["state"] == "hold")
+    _hold_flies_the_plan_tail_then_level(cycles)
 
 
 @pytest.mark.parametrize("name", ["mocap_dropout_1s", "mocap_dropout_permanent", "ground_link_lost"])

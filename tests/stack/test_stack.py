@@ -84,8 +84,10 @@ def test_stopping_mocap_holds_level_then_lands_in_the_simulated_vehicle(tmp_path
     assert truth["clearance"]["collision_count"] == 0
     cycles = _cycles(tmp_path / "onboard.mcap")
     holds = [c for c in cycles if c["state"] == "hold"]
-    assert holds and all(c["setpoint"] == {"pitch_cmd_rad": 0.0, "roll_cmd_rad": 0.0, "climb_rate_cmd_m_s": 0.0}
-                         for c in holds)
+    # HOLD flies the rest of the last plan (at most its 0.9 s horizon), then holds level
+    t_plan = max(c["t_s"] for c in cycles if c.get("plan") is not None and c["t_s"] <= holds[0]["t_s"])
+    level = {"pitch_cmd_rad": 0.0, "roll_cmd_rad": 0.0, "climb_rate_cmd_m_s": 0.0}
+    assert holds and all(c["setpoint"] == level for c in holds if c["t_s"] >= t_plan + 0.9 - 1e-6)
     i_hold = next(i for i, c in enumerate(cycles) if c["state"] == "hold")
     i_land = next(i for i, c in enumerate(cycles) if c["state"] == "land")
     assert i_hold < i_land

@@ -8,7 +8,11 @@ obstacles:
   - {name: person1, kind: static, position_m: [0.0, 0.9, 0.9], size_m: [0.5, 0.5, 1.8]}
 end: {hold_at_goal_s: 3.0, land: true}
 failsafe: {}
+# Killed at 3.3 s, while the planner brakes into the goal. Killed while it still commands full tilt towards the
+# end wall, the autopilot holds that last setpoint for GUID_TIMEOUT (0.5 s) and then drifts level under drag: at
+# 3.0 s (2.1 m/s) the payload went 9 cm past the wall, at 2.7 s 1.4 m past it (SAFETY.md, "onboard process
+# dies"). This scenario shows the restart and the take-over; the workspace is not ours to keep while we are dead.
 faults:
-  - {kind: onboard_restart, at_s: 3.0, duration_s: 2.0}
+  - {kind: onboard_restart, at_s: 3.3, duration_s: 2.0}
 # what SAFETY.md's row says the flight must show (mavp.sim.expect; `mavp faults` checks it)
 expect: {events: [[resumed control of an airborne vehicle]]}
