@@ -16,6 +16,7 @@ from typer.testing import CliRunner
 from mavp.flightlog import read_records
 from mavp.sim.expect import onboard_events
 from mavp.sim.faultrun import FAULT_DIR, fault_scenarios, fly_and_check
+from onboard.planner.config import load_planner_config
 
 
 def _fly(tmp_path: Path, name: str) -> tuple[dict, list[str], list[dict]]:
@@ -36,11 +37,13 @@ def _has(texts: list[str], *words: str) -> bool:
 LEVEL = {"pitch_cmd_rad": 0.0, "roll_cmd_rad": 0.0, "climb_rate_cmd_m_s": 0.0}
 
 
-def _hold_flies_the_plan_tail_then_level(cycles: list[dict], horizon_s: float = 18 * 0.05) -> None:
+def _hold_flies_the_plan_tail_then_level(cycles: list[dict]) -> None:
     """HOLD flies the rest of the last fresh plan (it was flying: the first HOLD setpoint is not level),
     and is level from one horizon after that plan on."""
+    cfg = load_planner_config()
+    horizon_s = cfg.horizon * cfg.dt_s
     for i, c in enumerate(cycles):
-        if c["state"] != "hold" or cycles[i - 1]["state"] == "hold":
+        if c["state"] != "hold" or (i > 0 and cycles[i - 1]["state"] == "hold"):
             continue
         planned = max(k for k in range(i) if cycles[k].get("plan") is not None)
         assert c["setpoint"] != LEVEL
@@ -62,7 +65,7 @@ def test_a_short_mocap_dropout_changes_nothing(tmp_path: Path) -> None:
     assert m["reached_goal"] and not _has(texts, "hold")
 
 
-def test_a_half_second_mocap_dropout_holds_level_then_resumes(tmp_path: Path) -> None:
+def test_a_half_second_mocap_dropout_holds_then_resumes(tmp_path: Path) -> None:
     m, texts, cycles = _fly(tmp_path, "mocap_dropout_0p5s")
     assert _has(texts, "->hold", "mocap stale") and _has(texts, "recovered from mocap stale")
     assert not _has(texts, "->land", "mocap")
