@@ -15,6 +15,7 @@ import sys
 
 import numpy as np
 
+from groundstation.config import PointGoalProgram
 from mavp.eval.pregen import _PLANS, fly_pregenerated
 from mavp.eval.realism import apply_variant
 from mavp.sim.metrics import time_to_goal
@@ -32,6 +33,8 @@ def plan_ttg(tracker: PregeneratedTracker, goal: np.ndarray) -> float | None:
 
 def main(name: str, cold: bool) -> None:
     sc = apply_variant(load_scenario(name).model_copy(update={"duration_s": 30.0}), "nominal", 0)
+    if not isinstance(sc.goal, PointGoalProgram):
+        raise SystemExit(f"{name}: needs a point goal, not {sc.goal.kind}")
     goal = np.asarray(sc.goal.point_m, float)
     metrics, truth = fly_pregenerated(sc, 0)
     tracker = next(iter(_PLANS.values()))
