@@ -91,22 +91,19 @@ def execute(spec: RunSpec, out_dir: Path, pass_plane_x: float | None = None,
     from mavp.sim.run import SimRun
 
     run_dir = out_dir / spec.rel_dir
-    if run_dir.exists():
-        shutil.rmtree(run_dir)
-    run_dir.mkdir(parents=True)
-    (run_dir / "run.json").write_text(json.dumps({
-        "case": spec.case, "case_values": spec.case_values, "variant": spec.variant, "seed": spec.seed,
-        "scenario": spec.scenario.model_dump(mode="json")}, indent=1))
     t0 = time.monotonic()
-    for attempt in range(START_ATTEMPTS):
+    for _ in range(START_ATTEMPTS):
+        # a clean directory each attempt: a port race (another process took the loopback port between
+        # choosing and binding it) is not a result of the run, so it is flown again on fresh ports
+        if run_dir.exists():
+            shutil.rmtree(run_dir)
+        run_dir.mkdir(parents=True)
+        (run_dir / "run.json").write_text(json.dumps({
+            "case": spec.case, "case_values": spec.case_values, "variant": spec.variant, "seed": spec.seed,
+            "scenario": spec.scenario.model_dump(mode="json")}, indent=1))
         metrics = SimRun(spec.scenario, run_dir, spec.seed, lockstep=True, quiet=True).run()
-        if not _port_race(metrics) or attempt == START_ATTEMPTS - 1:
+        if not _port_race(metrics):
             break
-        # another process took the loopback port between choosing it and binding it: not a result of
-        # the run, so fly it again on fresh ports, from a clean directory
-        for f in run_dir.iterdir():
-            if f.name != "run.json":
-                shutil.rmtree(f) if f.is_dir() else f.unlink()
     ev = derive_run(run_dir, pass_plane_x)
     if not keep_logs:
         for name in ("ground.mcap", "onboard.mcap"):

@@ -1,0 +1,15 @@
+# Thesis VI-B.2, the thesis' own case over more seeds: walkers who notice the vehicle (keep_away_m 1.0, as the
+# thesis' people, who saw it) and the thesis' planner, both plants. configs/campaigns/two_people.yaml flies
+# every walker/planner combination on one seed. The moving goal is streamed on the wall clock, so a seed does
+# not repeat exactly (README). Session 7: min distance to S_o 0.28 / 0.30 / 0.37 / 0.06 m nominal,
+# 0.08 / 0.32 / -0.12 / 0.25 m mismatch, no collision.
+name: two_people_thesis
+study: VI-B.2
+description: "Two people, the thesis' case (walkers who notice the vehicle, thesis planner), 4 seeds."
+scenario: two_people
+seeds: 4
+axes:
+  - name: walkers
+    values: [aware]
+    sets: [{obstacles.0.keep_away_m: 1.0, obstacles.1.keep_away_m: 1.0}]
+variants: [nominal, mismatch]
