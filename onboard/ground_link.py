@@ -47,7 +47,7 @@ class GroundLink:
     commands: queue.Queue[wire.CommandRequest] = field(default_factory=queue.Queue)
     obstacles: dict[str, wire.ObstacleInfo] = field(default_factory=dict)
     ground_alive: bool = False
-    max_frame_seq: int = -1               # newest mocap frame number received (lock-step handshake)
+    max_frame_seq: int = -1               # newest frame number of a vehicle pose received (lock-step handshake)
     ground_lost_at: float = -math.inf     # monotonic time the ground token vanished
     ground_seen_at: float = -math.inf     # monotonic time of the last sign of life
     on_mocap: Callable[[wire.MocapPose], None] | None = None
@@ -88,13 +88,16 @@ class GroundLink:
     # --- inbound -----------------------------------------------------------------------------------
     def _mocap_cb(self, pose: wire.MocapPose) -> None:
         self.counters.mocap_received += 1
+        # the handshake counts the vehicle's poses: the simulator sends the vehicle last in its frame, so
+        # with it the frame's payload and people are in too (counting any body let a lock-step cycle start
+        # before the payload of its newest frame had arrived, and the same seed flew differently)
+        count = pose.body == "vehicle" and pose.frame_seq > self.max_frame_seq
         if self.on_mocap is not None:
             self.on_mocap(pose)
-            # only now: a lock-step loop waiting on it then finds the pose already used
-            if pose.frame_seq > self.max_frame_seq:
+            if count:  # only now: a lock-step loop waiting on it then finds the pose already used
                 self.max_frame_seq = pose.frame_seq
             return
-        if pose.frame_seq > self.max_frame_seq:
+        if count:
             self.max_frame_seq = pose.frame_seq
         try:
             self.mocap.put_nowait(pose)

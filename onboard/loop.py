@@ -336,7 +336,9 @@ class Onboard:
                 # already sent lead to by then (they are in the estimator's command record)
                 est_plan = self.estimator.estimate(now + self.cfg.actuation_lag_s) \
                     if self.cfg.actuation_lag_s > 0 else est
-        if self._yaw_ned is None and tel.heartbeat_t_s > -math.inf:
+        if self._yaw_ned is None and tel.attitude_t_s > -math.inf:
+            # the heading at start, from ATTITUDE itself: taken at the first HEARTBEAT (before any ATTITUDE
+            # had come) it read 0, and every flight began with an unasked 90-degree yaw after the take-off
             self._yaw_ned = tel.attitude_ned_rad[2]
         goal_reached = bool(est is not None and self.goal is not None
                             and np.linalg.norm(est.pos_enu_m - self.goal) < self.cfg.goal_tolerance_m)
@@ -397,14 +399,23 @@ class Onboard:
                 self._tail = (now or 0.0, plan.u_traj.copy())
         sent = False
         if setpoint is not None and self._yaw_ned is not None:
-            try:
-                t_boot_ms = int((now or 0.0) * 1000)
-                self.link.send_attitude(setpoint, self._yaw_ned, t_boot_ms)
-                sent = True
-                self.stats.setpoints_sent += 1
-                self._record_command(now, setpoint.as_array())
-            except (LinkError, ValueError) as exc:
-                self._event(f"setpoint not sent: {exc}")
+            error = refused = ""
+            # the mocap thread waits while the setpoint is sent and recorded: a frame that the setpoint
+            # lets the (lock-step) simulator produce must not be fused before the estimator knows of it
+            with self._lock:
+                try:
+                    t_boot_ms = int((now or 0.0) * 1000)
+                    self.link.send_attitude(setpoint, self._yaw_ned, t_boot_ms)
+                    sent = True
+                except (LinkError, ValueError) as exc:
+                    error = f"setpoint not sent: {exc}"
+                if sent:
+                    self.stats.setpoints_sent += 1
+                    refused = self._record_command_locked(now, setpoint.as_array())
+            if not sent:
+                self._event(error)
+            elif refused:
+                self._event(refused)
         else:
             self._record_command(now, self._autopilot_own_command(est))
         latency_ms = math.nan
@@ -453,11 +464,18 @@ class Onboard:
 
     def _record_command(self, now: float | None, u: np.ndarray) -> None:
         """Tell the estimator what was commanded; a refused command is an event, never a crash."""
+        with self._lock:
+            refused = self._record_command_locked(now, u)
+        if refused:
+            self._event(refused)
+
+    def _record_command_locked(self, now: float | None, u: np.ndarray) -> str:
+        """:meth:`_record_command` with ``self._lock`` held; returns the refusal ("" if kept)."""
         try:
-            with self._lock:
-                self.estimator.record_command(now if now is not None else 0.0, u)
+            self.estimator.record_command(now if now is not None else 0.0, u)
         except EstimatorInputError as exc:
-            self._event(f"estimator refused the command record: {exc}")
+            return f"estimator refused the command record: {exc}"
+        return ""
 
     # --- output ----------------------------------------------------------------------------------------
     def _nearest_clearance(self, est: Estimate | None, now: float) -> float:

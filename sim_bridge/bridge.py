@@ -23,9 +23,10 @@ Clocks
     and is acknowledged with COMMAND_ACK (result ACCEPTED, progress 100) **after** the last of them, so
     a client can wait for that ACK;
   - after every period the bridge publishes the mocap frames of that period, sends the streams due,
-    a NAMED_VALUE_INT ``MOCAP_SEQ`` with the newest published mocap ``frame_seq`` (so a client can wait
-    until that frame has reached it, e.g. through the ground station), and ends the period with exactly
-    one ATTITUDE and then one LOCAL_POSITION_NED stamped with the new ``time_boot_ms``:
+    a NAMED_VALUE_INT ``MOCAP_SEQ`` with the newest published mocap ``frame_seq`` that carried the
+    vehicle's pose (so a client can wait until that pose has reached it, e.g. through the ground station;
+    the vehicle goes out last in its frame, so the frame's other bodies are then in too), and ends the
+    period with exactly one ATTITUDE and then one LOCAL_POSITION_NED stamped with the new ``time_boot_ms``:
     LOCAL_POSITION_NED is the "step done" marker.
   - while it waits, HEARTBEAT keeps going at 1 Hz of wall time (so clients find and keep the link) and
     every other command (mode, arm, take-off, parameters) is handled at once without advancing time.
@@ -171,7 +172,7 @@ class Bridge:
         if self.publisher is not None:
             for fr in frames_due:
                 self.publisher.publish(fr)
-                if fr:
+                if any(pose.body == "vehicle" for pose in fr):  # the handshake counts vehicle poses only
                     self.last_mocap_seq = max(self.last_mocap_seq, fr[0].frame_seq)
         q = self._q_ned()
         dq = frames.quat_multiply(frames.quat_conjugate(self._q_prev), q)

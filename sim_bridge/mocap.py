@@ -160,7 +160,9 @@ class MocapPublisher:
     """Puts every pose of a frame on ``mavp/<vehicle>/mocap/<body>`` (msgpack, :func:`mavp.wire.encode`).
 
     One declared publisher per body, congestion control BLOCK (LIBRARY-NOTES: DROP lost messages in
-    stalled runs), express (no batching: mocap is latency-critical).
+    stalled runs), express (no batching: mocap is latency-critical). The vehicle's pose goes out **last**
+    in its frame: a subscriber that has the vehicle pose of frame k has every other body of frame k too
+    (Zenoh keeps one session's order), which is what the lock-step handshake waits for.
     """
 
     def __init__(self, session: Any, vehicle_name: str, key_fn: Callable[[str, str], str] = mocap_key,
@@ -188,7 +190,7 @@ class MocapPublisher:
 
     def publish(self, frame: Frame) -> None:
         now = time.time()
-        for pose in frame:
+        for pose in sorted(frame, key=lambda p: p.body == "vehicle"):  # stable: the others keep their order
             if self.stamp_unix and pose.capture_unix_s is None:
                 pose = msgspec.structs.replace(pose, capture_unix_s=now)
             self._publisher(pose.body).put(encode(pose))

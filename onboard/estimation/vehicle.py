@@ -189,7 +189,7 @@ class VehicleEstimator:
         saved = None
         if t > t_now:
             saved = (self.lkf.save(), self.ukf.save(), self._t)
-            self._propagate(t)
+            self._propagate(t, commit=False)
         try:
             return self._make_estimate(t)
         finally:
@@ -316,7 +316,11 @@ class VehicleEstimator:
         t_next = self._cmd_t[i + 1] if i + 1 < len(self._cmd_t) else math.inf
         return u, t_next
 
-    def _propagate(self, t_target: float) -> None:
+    def _propagate(self, t_target: float, commit: bool = True) -> None:
+        """Predict the filters to ``t_target`` under the recorded commands. Only a committed prediction
+        prunes the record: a look-ahead that pruned to its own horizon dropped the command still active at
+        the restored filter time, so the next frame was predicted to under a zero command (and when that
+        happened hung on how many commands the idle phase had recorded: one seed flew two ways)."""
         if self._t is None:
             raise EstimatorNotReady("cannot predict before the first frame")
         t = self._t
@@ -331,7 +335,8 @@ class VehicleEstimator:
             self.lkf.predict(dt, u)
             t = t_end
         self._t = t_target
-        self._prune_commands()
+        if commit:
+            self._prune_commands()
 
     def _prune_commands(self) -> None:
         i = bisect.bisect_right(self._cmd_t, self._t if self._t is not None else -math.inf) - 1

@@ -155,6 +155,7 @@ class Telemetry:
     armed: bool = False
     landed: bool = True
     attitude_ned_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)  # roll, pitch, yaw (FRD/NED)
+    attitude_t_s: float = -math.inf    # local monotonic time of the last ATTITUDE (-inf: none yet)
     pos_ned_m: tuple[float, float, float] | None = None
     vel_ned_m_s: tuple[float, float, float] | None = None
     battery_remaining_pct: int = -1
@@ -262,7 +263,7 @@ class VehicleSession:
             self._update(heartbeat_t_s=time.monotonic(), mode=_mode_name(msg.custom_mode),
                          armed=bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED))
         elif kind == "ATTITUDE":
-            self._update(attitude_ned_rad=(msg.roll, msg.pitch, msg.yaw))
+            self._update(attitude_ned_rad=(msg.roll, msg.pitch, msg.yaw), attitude_t_s=time.monotonic())
         elif kind == "LOCAL_POSITION_NED":
             self._update(pos_ned_m=(msg.x, msg.y, msg.z), vel_ned_m_s=(msg.vx, msg.vy, msg.vz),
                          time_boot_s=msg.time_boot_ms / 1000.0)

@@ -131,6 +131,27 @@ def test_a_look_ahead_estimate_commits_nothing_and_equals_an_explicit_prediction
     assert ahead.vel_enu_m_s[0] > 0  # the held pitch command accelerates it east
 
 
+def test_a_look_ahead_leaves_the_command_record_as_it_was() -> None:
+    # enough commands that the record is pruned (it keeps the last 64 behind the filter time); the
+    # look-ahead reaches past the next command, which is where a pruning look-ahead dropped the one active
+    # at the filter time: the next frame was then predicted to under a zero command
+    def run(look_ahead: bool) -> VehicleEstimator:
+        est = VehicleEstimator(DEFAULT.model_copy(update={"command_latency_s": 0.05}), default_vehicle())
+        k_frame = 0
+        for k in range(100):
+            est.record_command(k * 0.05, (0.05 * math.sin(k / 5), 0.02, 0.1 * math.cos(k / 7)))
+            for _ in range(6):
+                t = k_frame / 120
+                est.update_mocap(_pose(t, k_frame), _payload(t, k_frame))
+                k_frame += 1
+            if look_ahead:
+                est.estimate(est.estimate().t_s + 0.05)
+        return est
+    with_look, without = run(True), run(False)
+    assert with_look._cmd_t == without._cmd_t and len(without._cmd_t) < 100   # it was pruned
+    np.testing.assert_array_equal(with_look.estimate().x, without.estimate().x)
+
+
 def test_commands_on_the_control_grid_are_all_kept_when_the_latency_equals_the_period() -> None:
     # the loop sends at k * 0.05 s; with a 50 ms latency the execution time of one command is the send time
     # of the next, where rounding once refused ~1 in 5 of them (mismatch runs: "older than the last one")

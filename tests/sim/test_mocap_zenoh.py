@@ -64,10 +64,11 @@ def test_published_frames_arrive_decoded_and_malformed_messages_are_counted_and_
             pub.publish(frame(seq))
         assert wait_for(lambda: sub.queue.qsize() >= 60)
         got = drain(sub)
+        # in order, the vehicle last in its frame (with it, the frame's other bodies are in: lock-step)
         assert [(p.body, p.frame_seq) for p in got] == [(b, s) for s in range(1, 21)
-                                                       for b in ("vehicle", "payload", "person1")]
+                                                       for b in ("payload", "person1", "vehicle")]
         before = time.time()
-        assert msgspec.structs.replace(got[3], capture_unix_s=None) == frame(2)[0]
+        assert msgspec.structs.replace(got[3], capture_unix_s=None) == frame(2)[1]   # frame 2 payload
         assert got[3].capture_unix_s is not None and got[3].capture_unix_s <= before  # stamped on publish
         n_good, n_bad = sub.received, sub.malformed
         sim.put(mocap_key(VEHICLE, "vehicle"), b"\x93not msgpack of a pose")
