@@ -11,6 +11,12 @@ Ellipse (thesis VI-B.2: centre (0, 0), semi-axes (1.6, 0.4) m, height 1.4 m, per
     phi(t) = phase + s 2 pi t / T,   s = +1 anticlockwise seen from above (+z up, ENU), -1 clockwise
     p(t)   = (c_x + a cos phi, c_y + b sin phi, h)
 
+is sent once as a :class:`mavp.wire.GoalOrbit` (re-sent at ``rate_hz`` with the same id, a keep-alive);
+the onboard process moves the goal on its own clock from its first cycle flying to it. (Sampled here and
+streamed, the goal moved on the ground station's wall clock: in a lock-step simulation, which runs faster
+or slower than real time with the machine's load, at another speed than the scenario's and never twice
+the same.)
+
 Waypoints: leg i targets ``waypoints[i mod n]``; once its goal was accepted and a :class:`VehicleState`
 puts the vehicle within ``tolerance_m`` (Euclidean) of it, leg i + 1 starts (without ``loop`` the program
 is done after the last one). A goal not yet accepted is re-sent every ``resend_s``.
@@ -33,7 +39,7 @@ from groundstation.config import (
     PointGoalProgram,
     WaypointGoalProgram,
 )
-from mavp.wire import Reply, VehicleState
+from mavp.wire import GoalOrbit, Reply, VehicleState
 
 Vec3 = tuple[float, float, float]
 
@@ -42,6 +48,7 @@ Vec3 = tuple[float, float, float]
 class GoalIntent:
     leg: int
     pos_enu_m: Vec3
+    orbit: GoalOrbit | None = None   # a moving goal: pos_enu_m is its start
 
 
 class GoalProgram(Protocol):
@@ -137,16 +144,18 @@ class EllipseProgram:
         self.phase_rad = phase_rad
         self.period_s = 1.0 / rate_hz
         self.done = False
-        self.last: Vec3 | None = None
+        self.orbit = GoalOrbit(center_m=center_m, semi_axes_m=semi_axes_m, height_m=height_m,
+                               period_s=period_s, anticlockwise=anticlockwise, phase_rad=phase_rad)
+        self.last: Vec3 | None = None   # the onboard process's goal, from its state
 
     def position(self, t_s: float) -> Vec3:
-        phi = self.phase_rad + self.sign * 2.0 * math.pi * t_s / self.orbit_period_s
-        return (self.center_m[0] + self.semi_axes_m[0] * math.cos(phi),
-                self.center_m[1] + self.semi_axes_m[1] * math.sin(phi), self.height_m)
+        """The goal ``t_s`` after it started moving."""
+        return self.orbit.position(t_s)
 
     def step(self, t_s: float, state: VehicleState | None) -> GoalIntent | None:
-        self.last = self.position(t_s)
-        return GoalIntent(0, self.last)
+        if state is not None and state.goal_enu_m is not None:
+            self.last = state.goal_enu_m
+        return GoalIntent(0, self.orbit.position(0.0), self.orbit)
 
     def on_reply(self, intent: GoalIntent, reply: Reply | None) -> None:
         return
@@ -214,7 +223,7 @@ class GoalRunner:
         try:
             reply = self.client.send_goal(intent.pos_enu_m, goal_id=gid,
                                           timeout_s=min(self.client.timeout_s, max(self.program.period_s, 0.5)),
-                                          wait_for_route=False)
+                                          wait_for_route=False, orbit=intent.orbit)
         except NoAnswerError as exc:
             error = str(exc)
         self.sent += 1

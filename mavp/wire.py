@@ -63,14 +63,49 @@ class MocapPose(msgspec.Struct, frozen=True, tag="mocap_pose"):
 Vec3 = tuple[float, float, float]
 
 
+class GoalOrbit(msgspec.Struct, frozen=True):
+    """A goal that moves on a horizontal ellipse (thesis VI-B.2), evaluated by the onboard process on its
+    own clock every control cycle (so it moves on the vehicle's time, in a lock-step simulation too):
+
+        phi(tau) = phase_rad + s 2 pi tau / period_s   (s = +1 anticlockwise seen from above, -1 clockwise)
+        p(tau)   = (center_m[0] + a cos phi, center_m[1] + b sin phi, height_m),  (a, b) = semi_axes_m
+
+    tau is the time since the first control cycle that flies to it (the planner's first cycle with the
+    goal); until then the goal waits at p(0)."""
+
+    center_m: tuple[float, float]
+    semi_axes_m: tuple[float, float]
+    height_m: float
+    period_s: float
+    anticlockwise: bool = True
+    phase_rad: float = 0.0
+
+    def problem(self) -> str | None:
+        """None if usable; else what is wrong (the onboard process refuses the goal with it)."""
+        if not self.period_s > 0:
+            return f"orbit period_s {self.period_s} must be positive"
+        if not all(a >= 0 for a in self.semi_axes_m):
+            return f"orbit semi_axes_m {self.semi_axes_m} must not be negative"
+        return None
+
+    def position(self, tau_s: float) -> tuple[float, float, float]:
+        phi = self.phase_rad + (1.0 if self.anticlockwise else -1.0) * 2.0 * math.pi * tau_s / self.period_s
+        return (self.center_m[0] + self.semi_axes_m[0] * math.cos(phi),
+                self.center_m[1] + self.semi_axes_m[1] * math.sin(phi), self.height_m)
+
+
 class GoalRequest(msgspec.Struct, frozen=True, tag="goal_request"):
-    """Fly to ``pos_enu_m``. ``goal_id`` increases per new goal; a moving goal re-sends with the same id."""
+    """Fly to ``pos_enu_m``. ``goal_id`` increases per new goal; a moving goal re-sends with the same id.
+
+    With ``orbit`` the goal moves on that ellipse on the onboard clock (:class:`GoalOrbit`); ``pos_enu_m``
+    is then its start, ``orbit.position(0)``."""
 
     stamp_s: float
     goal_id: int
     pos_enu_m: Vec3
     source: str = "ground"
     schema_version: int = SCHEMA_VERSION
+    orbit: GoalOrbit | None = None
 
 
 class CommandRequest(msgspec.Struct, frozen=True, tag="command_request"):

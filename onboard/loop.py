@@ -50,6 +50,7 @@ LOCKSTEP_MOCAP_WAIT_S = 3.0        # lock-step: longest wall-clock wait for the 
 LOCKSTEP_MOCAP_WAIT_SHORT_S = 0.05  # ... once a wait has timed out, until mocap flows again
 PHASE_LOCK_WAIT_S = 0.012  # longest wait for a mocap frame after the nominal tick (one 120 Hz frame + margin)
 DEFAULT_PERSON_SIZE_M = (0.5, 0.5, 1.8)
+ORBIT_CHECK_POINTS = 72         # points of a moving goal's ellipse checked against the workspace
 
 
 def _v3(a: Any) -> tuple[float, float, float]:
@@ -129,6 +130,8 @@ class Onboard:
         self.period_s = 1.0 / config.rate_hz
         self.goal: np.ndarray | None = None
         self.goal_id = -1
+        self.goal_orbit: wire.GoalOrbit | None = None   # a moving goal, evaluated every cycle (_move_goal)
+        self._orbit_t0: float | None = None              # when it started moving
         self.hold_point: np.ndarray | None = None
         self.last_plan: PlanResult | None = None
         self._tail: tuple[float, np.ndarray] | None = None  # the last fresh plan's time and inputs (HOLD)
@@ -152,7 +155,21 @@ class Onboard:
 
     # --- goal validation (runs on a Zenoh thread) ----------------------------------------------------
     def _validate_goal(self, goal: wire.GoalRequest) -> str | None:
-        p = np.asarray(goal.pos_enu_m, float)
+        """None to accept; else why not. A moving goal (``orbit``) must keep every point of its ellipse in
+        the workspace and out of the static obstacles (people move: where it meets them is the planner's)."""
+        if goal.orbit is None:
+            return self._validate_goal_point(np.asarray(goal.pos_enu_m, float))
+        why = goal.orbit.problem()
+        if why is not None:
+            return why
+        for k in range(ORBIT_CHECK_POINTS):
+            tau = goal.orbit.period_s * k / ORBIT_CHECK_POINTS
+            why = self._validate_goal_point(np.asarray(goal.orbit.position(tau), float), static_only=True)
+            if why is not None:
+                return f"moving goal: {why}"
+        return None
+
+    def _validate_goal_point(self, p: np.ndarray, static_only: bool = False) -> str | None:
         ws = self.planner_config.workspace
         lo, hi = np.asarray(ws.min_enu_m, float), np.asarray(ws.max_enu_m, float)
         margin = self.vehicle.quad_radius_m
@@ -168,6 +185,8 @@ class Onboard:
         for tr in tracks:
             size = info[tr.name].size_m if tr.name in info else DEFAULT_PERSON_SIZE_M
             kind = info[tr.name].kind if tr.name in info else "person"
+            if static_only and kind != "static":
+                continue
             axes = ellipsoid_axes_from_cuboid(size, self.planner_config.obstacles.buffer_for(kind))
             if float(quadric(p, tr.center_enu_m, axes)) <= 0.0:
                 return f"goal is inside obstacle '{tr.name}' (its bounding ellipsoid S_o)"
@@ -307,10 +326,15 @@ class Onboard:
                 g = self.ground.goals.get_nowait()
             except queue.Empty:
                 break
-            new = g.goal_id != self.goal_id
-            self.goal, self.goal_id = np.asarray(g.pos_enu_m, float), g.goal_id
+            new = g.goal_id != self.goal_id or g.orbit != self.goal_orbit
+            if new or g.orbit is None:  # a moving goal's re-send keeps it where it has moved to
+                self.goal, self.goal_id = np.asarray(g.pos_enu_m, float), g.goal_id
             if new:
-                self._event(f"goal {g.goal_id} accepted: {tuple(round(c, 3) for c in g.pos_enu_m)}")
+                self.goal_orbit, self._orbit_t0 = g.orbit, None
+                what = "" if g.orbit is None else (
+                    f" moving on an ellipse {g.orbit.semi_axes_m[0]:g} x {g.orbit.semi_axes_m[1]:g} m, "
+                    f"period {g.orbit.period_s:g} s, from")
+                self._event(f"goal {g.goal_id} accepted:{what} {tuple(round(c, 3) for c in g.pos_enu_m)}")
         cmd: Command | None = None
         while True:
             try:
@@ -321,10 +345,22 @@ class Onboard:
             self._event(f"operator command {c.command}")
         return cmd
 
+    def _move_goal(self, now: float | None) -> None:
+        """A moving goal (``GoalOrbit``) at ``now``: it starts moving on the first cycle after the planner
+        took over with it (simulated time in lock-step, so a seed repeats), and waits at its start before."""
+        orbit = self.goal_orbit
+        if orbit is None or now is None:
+            return
+        if self._orbit_t0 is None and self.fsm.state is FlightState.NMPC:
+            self._orbit_t0 = now
+        tau = 0.0 if self._orbit_t0 is None else now - self._orbit_t0
+        self.goal = np.asarray(orbit.position(tau), float)
+
     def cycle(self) -> Decision:
         t0 = time.perf_counter()
         now = self._now()
         cmd = self._take_operator_input()
+        self._move_goal(now)
         tel = self.link.telemetry()
         est: Estimate | None = None
         est_plan: Estimate | None = None

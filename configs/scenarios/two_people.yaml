@@ -1,6 +1,7 @@
 # Thesis VI-B.2: two people walk at random for 150 s (mean 0.5 m/s, max 1.2 m/s: sim_bridge.world random_walk,
 # 0.5 x 0.5 x 1.8 m cuboids) while the goal moves anticlockwise on an ellipse with semi-axes (1.6, 0.4) m at
-# 1.4 m height, period 8 s. N = 18, default weights, no steering. The vehicle starts on the ellipse at (1.6, 0, 1.4);
+# 1.4 m height, period 8 s of simulated time (the onboard process moves it, from its first NMPC cycle; until then
+# it waits at its start). N = 18, default weights, no steering. The vehicle starts on the ellipse at (1.6, 0, 1.4);
 # the walkers start at fixed points clear of it and move from the mission start; their walks are drawn from
 # the run's seed.
 name: two_people

@@ -14,7 +14,7 @@ from groundstation.config import GroundConfig
 from groundstation.goals import EllipseProgram, GoalIntent, GoalRunner, WaypointProgram
 from groundstation.ground import GroundStation
 from mavp.flightlog import FlightLog, read_records
-from mavp.wire import GoalRequest, Reply, VehicleState, key
+from mavp.wire import GoalOrbit, GoalRequest, Reply, VehicleState, key
 
 from ._helpers import VEHICLE, StandInOnboard, wait_for
 
@@ -98,20 +98,22 @@ def test_the_ellipse_goal_lies_on_the_thesis_ellipse_goes_anticlockwise_with_per
     assert e.period_s == pytest.approx(0.1)                             # re-sent at 10 Hz
 
 
-def test_the_moving_goal_is_sent_with_one_goal_id_along_the_ellipse(hub, ground_session):
+def test_the_moving_goal_is_sent_as_its_orbit_with_one_goal_id(hub, ground_session):
+    # the ellipse goes out whole (GoalOrbit) and the onboard process moves the goal on its own clock: sampled
+    # here it moved on the ground station's wall clock, at another speed than a lock-step simulation's
     onboard = StandInOnboard(hub)
     client = GroundClient(ground_session, VEHICLE, timeout_s=2.0)
     assert client.send_command("arm").accepted   # routes are up
-    runner = GoalRunner(EllipseProgram(), client)
+    runner = GoalRunner(EllipseProgram(period_s=6.0), client)
     runner.start()
-    assert wait_for(lambda: len(onboard.goals) >= 8)
+    assert wait_for(lambda: len(onboard.goals) >= 3)
     runner.stop()
     goals = list(onboard.goals)
     assert len({g.goal_id for g in goals}) == 1
-    pts = np.array([g.pos_enu_m for g in goals])
-    assert np.allclose((pts[:, 0] / 1.6) ** 2 + (pts[:, 1] / 0.4) ** 2, 1.0)
-    angle = np.unwrap(np.arctan2(pts[:, 1] / 0.4, pts[:, 0] / 1.6))
-    assert np.all(np.diff(angle) > 0)
+    assert all(g.orbit == GoalOrbit((0.0, 0.0), (1.6, 0.4), 1.4, 6.0, True, 0.0) for g in goals)
+    assert all(g.pos_enu_m == (1.6, 0.0, 1.4) for g in goals)           # its start, orbit.position(0)
+    with pytest.raises(InvalidGoalError, match="period_s"):
+        client.send_goal((1.6, 0.0, 1.4), orbit=GoalOrbit((0.0, 0.0), (1.6, 0.4), 1.4, 0.0))
     onboard.close()
 
 

@@ -49,3 +49,23 @@ def test_the_same_seed_flies_the_same_on_the_mismatched_plant_and_the_heading_is
     # the start heading (the bridge's 90 deg), to within what the Euler yaw of a 14-degree tilt wanders
     # (measured 6.4 deg at most; the old code held 0 deg, 90 deg off)
     assert max(abs(y - math.pi / 2) for y in yaws) < math.radians(10.0)
+
+
+def test_a_moving_goal_moves_on_simulated_time_from_the_planners_take_over(tmp_path: Path) -> None:
+    # thesis VI-B.2's ellipse, period 8 s: streamed by the ground station on its wall clock it moved at
+    # whatever speed the lock-step run had (1.7 x slower than the scenario's on this machine)
+    data = load_scenario("two_people").model_dump(mode="json", exclude_none=True)
+    data.update(duration_s=13.0)
+    m = run_scenario(Scenario.model_validate(data), tmp_path / "orbit", quiet=True)
+    assert m["collisions"] == 0
+    cycles = [r.data for r in read_records(tmp_path / "orbit" / "onboard.mcap", topics={"/onboard/cycle"})
+              if r.data["t_s"] > 0]
+    first_nmpc = next(c["t_s"] for c in cycles if c["state"] == "nmpc")
+    before = [c for c in cycles if c["t_s"] <= first_nmpc and c["goal_enu_m"] is not None]
+    assert before and all(c["goal_enu_m"] == [1.6, 0.0, 1.4] for c in before)   # waits at its start
+    moving = [c for c in cycles if c["t_s"] > first_nmpc]
+    assert moving[-1]["t_s"] - first_nmpc > 6.0
+    t0 = moving[0]["t_s"]
+    for c in moving:
+        phi = 2.0 * math.pi * (c["t_s"] - t0) / 8.0
+        assert math.dist(c["goal_enu_m"], (1.6 * math.cos(phi), 0.4 * math.sin(phi), 1.4)) < 1e-9, c["t_s"]

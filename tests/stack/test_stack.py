@@ -12,7 +12,7 @@ import zenoh
 from pymavlink import mavutil
 
 from mavp.flightlog import read_records
-from mavp.wire import GoalRequest, encode, key, mocap_key
+from mavp.wire import GoalOrbit, GoalRequest, encode, key, mocap_key
 from onboard.model.layout import POS, VEL
 from tests.stack._stack import events, running_stack, scenario, wait_for
 
@@ -37,6 +37,9 @@ def test_the_stack_flies_refuses_bad_goals_and_input_and_yields_to_the_pilot(tmp
             # a goal outside the workspace is rejected with its reason
             reply = client.send_goal((9.0, 0.0, 1.0))
             assert not reply.accepted and "outside the workspace" in reply.reason
+            # so is a moving goal whose ellipse leaves it anywhere (here at y = +-2.5 m; the room's is 1.5 m)
+            reply = client.send_goal((0.5, 0.0, 1.2), orbit=GoalOrbit((0.0, 0.0), (0.5, 2.5), 1.2, 8.0))
+            assert not reply.accepted and "moving goal" in reply.reason and "outside the workspace" in reply.reason
             # malformed wire messages are counted and ignored
             session = client.session
             session.put(mocap_key(run.vehicle_ns, "vehicle"), b"\x00garbage")
