@@ -143,6 +143,7 @@ class Onboard:
         self._mocap_wait_s = LOCKSTEP_MOCAP_WAIT_S
         self._last_vehicle_pose: wire.MocapPose | None = None
         self._last_vehicle_rx = -math.inf
+        self._warned_no_heading = False
         self._yaw_ned: float | None = (math.radians(config.hold_yaw_ned_deg)
                                        if config.hold_yaw_ned_deg is not None else None)
         self._requests: queue.Queue[Request] = queue.Queue()
@@ -453,6 +454,10 @@ class Onboard:
             elif refused:
                 self._event(refused)
         else:
+            if setpoint is not None and not self._warned_no_heading:
+                self._warned_no_heading = True
+                self._event("no setpoint sent: no ATTITUDE from the autopilot yet, so no heading to hold "
+                            "(stream it: SRn_EXTRA1, deploy/ardupilot; or set hold_yaw_ned_deg)")
             self._record_command(now, self._autopilot_own_command(est))
         latency_ms = math.nan
         pose = self._last_vehicle_pose
