@@ -71,10 +71,10 @@ def _study_v_a2(groups: list[Group], out: Path, wall: float | None) -> tuple[str
     vs = _no_violation(groups, "2..8 random movers")
     n8 = [g for g in groups if g.values.get("n_o") == 8]
     runs8 = sum(g.n for g in n8)
-    if wall is not None and runs8:
+    if wall is not None and runs8 >= thesis.MOVERS8_RUNS:  # the target is about that campaign, not a part of one
         vs.append(Verdict(f"the {runs8}-run 8-obstacle campaign under {thesis.MOVERS8_WALL_LIMIT_S / 60:.0f} min",
                           f"{wall / 60:.1f} min (whole campaign's wall time, 2 jobs)",
-                          wall <= thesis.MOVERS8_WALL_LIMIT_S if runs8 >= 16 else None))
+                          wall <= thesis.MOVERS8_WALL_LIMIT_S))
     text.append("Thesis (Fig. 9): no violations over 16 runs per n_o; solve time rises with n_o; one deadlock "
                 "outlier at 6.")
     return "\n\n".join(text), vs

@@ -26,6 +26,7 @@ HEAD_ON_MIN_N = 14                 # no collision and no workspace breach for N 
 AGILE_TARGET_SUCCESS = 0.95        # >= 95 % of passes with mismatch on
 PASSES_PER_RUN = 6                 # three each way
 MOVERS8_WALL_LIMIT_S = 600.0       # the 16-run 8-obstacle campaign under 10 minutes
+MOVERS8_RUNS = 16
 
 
 @dataclass(frozen=True)

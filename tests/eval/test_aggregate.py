@@ -61,6 +61,21 @@ def test_head_on_report_flags_a_collision_at_n_at_least_14_and_not_at_10(tmp_pat
     assert "NOT met" in report and (tmp_path / "fig7_nominal.png").stat().st_size > 1000
 
 
+@pytest.mark.parametrize("runs", [16, 6])
+def test_the_timing_target_is_judged_on_a_16_run_8_mover_campaign_only(tmp_path: Path, runs: int) -> None:
+    camp = load_model(Campaign, {"name": "m", "study": "V-A2", "scenario": "many_movers", "seeds": runs,
+                                 "axes": [{"name": "n_o", "path": "random_obstacles.count", "values": [8]}]})
+    for seed in range(runs):
+        _write_run(tmp_path, "n_o=8", {"n_o": 8}, "mismatch", seed, 9.0)
+    (tmp_path / "wall_times.json").write_text(json.dumps([{"runs": runs, "flown": runs, "wall_s": 420.0}]))
+    write_campaign_report(camp, tmp_path)
+    timing = [v for v in json.loads((tmp_path / "summary.json").read_text())["verdicts"] if "min" in v["target"]]
+    if runs == 16:
+        assert [(v["met"], v["ours"].split(" (")[0]) for v in timing] == [(True, "7.0 min")]
+    else:   # a 6-run part of a larger sweep says nothing about the 16-run campaign's time
+        assert timing == []
+
+
 def test_table4_report_puts_the_thesis_time_beside_ours_and_checks_the_ordering(tmp_path: Path) -> None:
     camp = load_model(Campaign, {"name": "t4", "study": "V-B", "scenario": "simple_task", "seeds": 1, "axes": [
         {"name": "task", "path": "scenario", "values": ["simple_task"]},
