@@ -136,13 +136,7 @@ class EllipseProgram:
     def __init__(self, center_m: tuple[float, float] = (0.0, 0.0), semi_axes_m: tuple[float, float] = (1.6, 0.4),
                  height_m: float = 1.4, period_s: float = 8.0, anticlockwise: bool = True, phase_rad: float = 0.0,
                  rate_hz: float = 10.0) -> None:
-        self.center_m = center_m
-        self.semi_axes_m = semi_axes_m
-        self.height_m = height_m
-        self.orbit_period_s = period_s
-        self.sign = 1.0 if anticlockwise else -1.0
-        self.phase_rad = phase_rad
-        self.period_s = 1.0 / rate_hz
+        self.period_s = 1.0 / rate_hz   # the orbit's re-send period (a keep-alive), not the orbit's
         self.done = False
         self.orbit = GoalOrbit(center_m=center_m, semi_axes_m=semi_axes_m, height_m=height_m,
                                period_s=period_s, anticlockwise=anticlockwise, phase_rad=phase_rad)
@@ -162,7 +156,8 @@ class EllipseProgram:
 
     def describe(self) -> str:
         where = f" at {_fmt(self.last)}" if self.last is not None else ""
-        return f"ellipse {self.semi_axes_m[0]:g}x{self.semi_axes_m[1]:g} m, T {self.orbit_period_s:g} s{where}"
+        o = self.orbit
+        return f"ellipse {o.semi_axes_m[0]:g}x{o.semi_axes_m[1]:g} m, T {o.period_s:g} s{where}"
 
 
 def _fmt(p: Vec3 | None) -> str:
