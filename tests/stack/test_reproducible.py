@@ -53,7 +53,7 @@ def test_the_same_seed_flies_the_same_on_the_mismatched_plant_and_the_heading_is
 
 def test_a_moving_goal_moves_on_simulated_time_from_the_planners_take_over(tmp_path: Path) -> None:
     # thesis VI-B.2's ellipse, period 8 s: streamed by the ground station on its wall clock it moved at
-    # whatever speed the lock-step run had (1.7 x slower than the scenario's on this machine)
+    # whatever speed the lock-step run had (session 7: 1.02-1.25 x real time, a lap of 8.2-10 s simulated)
     data = load_scenario("two_people").model_dump(mode="json", exclude_none=True)
     data.update(duration_s=13.0)
     m = run_scenario(Scenario.model_validate(data), tmp_path / "orbit", quiet=True)
