@@ -28,6 +28,9 @@ workspace:                  # Section IV-B: 6.0 x 3.0 x 2.6 m, origin at the flo
   tracking_margin_m: 0.05   # ours: plans keep 5 cm off the walls, floor and ceiling: the potential field pushes a
                             # plan onto a bound, and riding it left no room for tracking error (crossing
                             # scenario: a workspace breach at the 2.6 m ceiling). Physical violations: without it
+  swing_envelope: true      # ours: the plan's last state keeps the payload's free-swing reach inside the side walls
+                            # (a terminal set); head-on N = 14, 4 seeds x steering off/on x both plants: 6 of 16 runs
+                            # breached without it, 1 with it. false: the thesis
 obstacles:
   slots: 8                  # fixed slot count: the problem never changes shape (V-A2 used up to 8)
   detection_range_m: 3.5    # Table II

@@ -31,9 +31,9 @@ def _slack_function(pr: PlannerProblem, g_lb: np.ndarray, g_ub: np.ndarray, name
     K3 = 3 * pr.K
     s_c = ca.fmax(0, -ca.mmin(g[:K3])) if pr.K else ca.SX(0)
     out = [s_c]
-    for lo_row in (K3, K3 + 6):  # quadrotor rows (6), payload rows (6)
+    for rows in (range(K3, K3 + 6), range(K3 + 6, pr.ng)):  # quadrotor rows (6); payload and envelope rows
         terms = [ca.SX(0)]
-        for r in range(lo_row, lo_row + 6):
+        for r in rows:
             if np.isfinite(g_lb[r]):
                 terms.append(float(g_lb[r]) - g[r])
             if np.isfinite(g_ub[r]):

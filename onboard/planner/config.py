@@ -72,6 +72,12 @@ class Workspace(StrictModel):
         default=0.05, ge=0, description="plans keep the bodies this much further inside: the potential field "
         "pushes a plan onto a wall or the ceiling, and a plan riding a bound leaves no room for the plant's "
         "tracking error. The physical violation (measured state, III-A.2) is judged without it")
+    swing_envelope: bool = Field(
+        default=True, description="ours: the plan's last state must also keep the payload's free-swing reach "
+        "inside the side walls (x, y): quadrotor +- l sin(A), A the swing amplitude of each angle as a linear "
+        "pendulum, A = sqrt(angle^2 + (l / g) rate^2), soft with the payload's workspace slack. A terminal set: "
+        "a short horizon (N = 14: 0.7 s, 40 % of a 1.76 s swing period) otherwise ends plans with a swing "
+        "that carries the payload through a wall after the horizon. False: the thesis (eq 38-39 only)")
 
     @model_validator(mode="after")
     def _ordered(self) -> Workspace:

@@ -17,6 +17,10 @@ residuals plus a linear (exact) slack penalty::
     r_t = [ sqrt(w_nav / max(|p_goal - p_start|, d_min)^2) (p_q - p_goal)   eq 28 (terminal only)
             swing, potential field and steering residuals as in r_s ]
 
+The swing envelope (ours) is a terminal set: the plan's last state must leave the payload room to swing out
+without crossing a side wall, as if the quadrotor then held still. Without it a short horizon (N = 14 spans
+0.7 s of the 1.76 s swing period) ends plans with a swing it never sees carry the payload through a wall.
+
 min(0, d)^2 is eq 29's "d^2 inside S_e, else 0". Steering (eq 31) penalises the squared heading error
 |angle(v_xy) - gamma*|^2; the residual above has |r|^2 = 2 - 2 cos(angle error) (= error^2 to fourth
 order) and stays smooth at v = 0 and at +-pi, which keeps the Gauss-Newton Hessian well defined.
@@ -28,6 +32,8 @@ Constraints for k = 1..N (x_0 is given; its slack s_0 is the *physical* violatio
     a_j d_o(p_b, S_o,j) + (1 - a_j) + s_c >= 0    quadrotor, payload, cable CPA, every slot j (eq 37)
     W_min + r <= p_q +- s_q,  p_l +- s_l <= W_max - r   (two rows per axis, eq 38-39; r the body's
                                  radius with workspace.body_margin, else 0, plus workspace.tracking_margin_m)
+    W_min + r_l <= p_q,xy -+ e_k R(x_k) +- s_l <= W_max - r_l   (ours, workspace.swing_envelope: e_N = 1,
+                                 else 0; R the payload's free-swing reach, :meth:`PlannerProblem._swing_reach`)
     x_min <= x_k <= x_max,  u_min <= u_k <= u_max,  s_k >= 0   (eq 35-36)
 
 a_j in {0, 1} switches a slot on or off by parameter, so the problem keeps its shape at run time.
@@ -73,6 +79,8 @@ PARKED_CENTER = np.array([100.0, 100.0, 100.0])   # where an empty slot sits (ma
 PLANAR_AXIS_M = 1.0e3       # S_e's vertical semi-axis for an obstacle spanning the room's height (planar field)
 BODIES = ("quadrotor", "payload", "cable")
 _L_IDX = PARAM_NAMES.index("l")
+_G_IDX = PARAM_NAMES.index("g")
+ENVELOPE_EPS = 1.0e-3       # [rad] smooths the swing amplitude's square root at rest
 
 
 class ParamLayout:
@@ -90,7 +98,8 @@ class ParamLayout:
     w_nav_stage = 12
     disturbance = slice(13, 16)   # external force on the quadrotor, ENU [N] (the estimator's; 0: none)
     w_wall = 16
-    obstacles_start = 17
+    envelope = 17          # 1: the stage's swing-envelope rows bind (workspace.swing_envelope, stage N), 0: not
+    obstacles_start = 18
 
     def __init__(self, slots: int) -> None:
         self.slots = slots
@@ -125,7 +134,7 @@ class PlannerProblem:
         self.layout = ParamLayout(self.K)
         self.np = self.layout.size
         self.pv = vehicle.to_vector()
-        self.ng = 3 * self.K + 12
+        self.ng = 3 * self.K + 16
         lim = config.limits
         tilt = np.radians(lim.tilt_max_deg)
         self.u_lb = np.array([-tilt, -tilt, -lim.climb_rate_max_m_s])
@@ -144,9 +153,10 @@ class PlannerProblem:
         self.g_lb_phys, self.g_ub_phys = self._bounds(wmin, wmax, r_q, r_l)
 
     def _bounds(self, wmin: np.ndarray, wmax: np.ndarray, r_q: float, r_l: float) -> tuple[np.ndarray, np.ndarray]:
-        lb = np.concatenate([np.zeros(3 * self.K), wmin + r_q, np.full(3, -np.inf), wmin + r_l, np.full(3, -np.inf)])
+        lb = np.concatenate([np.zeros(3 * self.K), wmin + r_q, np.full(3, -np.inf), wmin + r_l, np.full(3, -np.inf),
+                             wmin[:2] + r_l, np.full(2, -np.inf)])
         ub = np.concatenate([np.full(3 * self.K, np.inf), np.full(3, np.inf), wmax - r_q, np.full(3, np.inf),
-                             wmax - r_l])
+                             wmax - r_l, np.full(2, np.inf), wmax[:2] - r_l])
         return lb, ub
 
     # --- symbolic problem pieces -----------------------------------------------------------------
@@ -221,7 +231,8 @@ class PlannerProblem:
 
     @cached_property
     def path_constraints(self) -> ca.Function:
-        """g(x, s, p_k, pv), bounded by [g_lb, g_ub]: collision (eq 37) and workspace (eq 38-39) rows."""
+        """g(x, s, p_k, pv), bounded by [g_lb, g_ub]: collision (eq 37), workspace (eq 38-39) and swing-envelope
+        rows (ours; p_k[envelope] = 0 makes them copies of the quadrotor's x, y rows)."""
         x, s = ca.SX.sym("x", NX), ca.SX.sym("s", NS)
         p, pv = ca.SX.sym("p", self.np), ca.SX.sym("pv", N_PARAMS)
         p_q, p_l = self._bodies(x, pv)
@@ -231,8 +242,27 @@ class PlannerProblem:
             p_c, _ = cable_cpa(p_q, p_l, sl["c"], sl["ax_c"])
             for b, ax in ((p_q, sl["ax_o"]), (p_l, sl["ax_o"]), (p_c, sl["ax_c"])):
                 rows.append(sl["a"] * quadric(b, sl["c"], ax) + (1 - sl["a"]) + s[0])
-        g = ca.vertcat(*rows, p_q + s[1], p_q - s[1], p_l + s[2], p_l - s[2])
+        reach = p[self.layout.envelope] * self._swing_reach(x, pv)
+        g = ca.vertcat(*rows, p_q + s[1], p_q - s[1], p_l + s[2], p_l - s[2],
+                       p_q[0:2] - reach + s[2], p_q[0:2] + reach - s[2])
         return ca.Function("mavp_planner_g", [x, s, p, pv], [g], ["x", "s", "p", "pv"], ["g"])
+
+    @staticmethod
+    def _swing_reach(x: ca.SX, pv: ca.SX) -> ca.SX:
+        """[x, y] reach [m] of the payload from the quadrotor in a free swing from state x (ours): each angle
+        (phi_l swings along x, theta_l along y) as a linear pendulum of amplitude A = sqrt(angle^2 + (l / g)
+        rate^2), its reach l sin(min(A, pi / 2)); ENVELOPE_EPS under the root keeps it smooth at rest (and
+        adds at most l sin(ENVELOPE_EPS) = 0.8 mm)."""
+        l, g = pv[_L_IDX], pv[_G_IDX]
+        pairs = ((x[IDX["phi_l_rad"]], x[IDX["phi_l_dot_rad_s"]]), (x[IDX["theta_l_rad"]], x[IDX["theta_l_dot_rad_s"]]))
+        amp = [ca.sqrt(a**2 + l / g * a_dot**2 + ENVELOPE_EPS**2) for a, a_dot in pairs]  # errs outward
+        return l * ca.sin(ca.fmin(ca.vertcat(*amp), np.pi / 2))
+
+    @cached_property
+    def swing_reach(self) -> ca.Function:
+        """reach(x, pv) -> [x, y] [m]: the payload's free-swing reach from the quadrotor (the envelope rows')."""
+        x, pv = ca.SX.sym("x", NX), ca.SX.sym("pv", N_PARAMS)
+        return ca.Function("mavp_planner_reach", [x, pv], [self._swing_reach(x, pv)])
 
     @cached_property
     def payload(self) -> ca.Function:
@@ -363,6 +393,7 @@ class PlannerProblem:
         oc = cfg.obstacles
         kept, dropped = self.select(p_q, obstacles)
         P[L.w_wall] = w["wall_field"] if any(o.kind != "static" for o in kept) else 0.0  # people about only
+        P[L.envelope, N] = 1.0 if cfg.workspace.swing_envelope else 0.0  # a terminal set: the last stage only
         t = np.arange(N + 1) * self.dt
         axes_e = []
         for j in range(self.K):

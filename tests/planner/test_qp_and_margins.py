@@ -89,11 +89,16 @@ def _fly_head_on(planner: Planner, steps: int) -> np.ndarray:
 
 def test_a_refining_iteration_removes_the_slack_one_real_time_iteration_leaves(small_config, vehicle) -> None:
     close = small_config.replace(refuge={"enabled": False})  # the refuge would keep it far off: no slack to remove
-    rti = _fly_head_on(Planner(_with(close, refine_iterations=0), vehicle), 50)
-    refined = _fly_head_on(Planner(_with(close, refine_iterations=1), vehicle), 50)
-    assert np.sum(rti > 1e-4) >= 3          # one Gauss-Newton step leaves millimetres on the ellipsoid
+    thesis = close.replace(workspace={**close.workspace.model_dump(), "swing_envelope": False})
+    rti = _fly_head_on(Planner(_with(thesis, refine_iterations=0), vehicle), 50)
+    refined = _fly_head_on(Planner(_with(thesis, refine_iterations=1), vehicle), 50)
+    assert np.sum(rti > 1e-4) >= 3          # one Gauss-Newton step leaves millimetres on the payload's bound
     assert np.sum(refined > 1e-4) < np.sum(rti > 1e-4)
     assert refined.max() < 0.1 * rti.max()
+    # the swing envelope's rows (sqrt and sin of the swing) are more curved: one refining iteration does not
+    # remove their linearisation residue (converged IPOPT needs no slack on this flight), it stays millimetres
+    enveloped = _fly_head_on(Planner(_with(close, refine_iterations=1), vehicle), 50)
+    assert 1e-4 < enveloped.max() < 0.01
 
 
 def _climb_to_the_ceiling(cfg: PlannerConfig, vehicle) -> float:
