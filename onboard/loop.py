@@ -474,7 +474,7 @@ class Onboard:
                 self._event(f"deadline missed: cycle took {loop_ms:.0f} ms of {self.period_s * 1e3:.0f} ms "
                             f"({self.stats.deadline_misses} misses)")
         self._publish(now, decision, tel.mode, tel.armed, est, plan, loop_ms, latency_ms, link_age)
-        self._log_cycle(now, decision, est, plan, setpoint, loop_ms, latency_ms, tel.mode)
+        self._log_cycle(now, decision, est, plan, setpoint, loop_ms, latency_ms, tel.mode, sent)
         # lock-step: advance simulated time once there is a flight (or an armed vehicle to take over)
         self._stepping = self._stepping or decision.state is not FlightState.IDLE or tel.armed
         return decision
@@ -566,12 +566,12 @@ class Onboard:
             wire_malformed=self.ground.mocap_malformed() + self.ground.counters.queries_malformed))
 
     def _log_cycle(self, now: float | None, d: Decision, est: Estimate | None, plan: PlanResult | None,
-                   sp: Setpoint | None, loop_ms: float, latency_ms: float, mode: str) -> None:
+                   sp: Setpoint | None, loop_ms: float, latency_ms: float, mode: str, sent: bool) -> None:
         if self.log is None:
             return
         tel = self.link.telemetry()
         rec: dict[str, Any] = {
-            "autopilot_attitude_ned_rad": tel.attitude_ned_rad if tel.heartbeat_t_s > -math.inf else None,
+            "autopilot_attitude_ned_rad": tel.attitude_ned_rad if tel.attitude_t_s > -math.inf else None,
             "autopilot_vel_ned_m_s": tel.vel_ned_m_s,
             "t_s": now, "wall_unix_s": time.time(), "state": d.state.value, "setpoint_source": d.setpoint.value,
             "autopilot_mode": mode, "loop_ms": loop_ms, "latency_ms": latency_ms,
@@ -579,6 +579,7 @@ class Onboard:
             "goal_enu_m": self.goal, "goal_id": self.goal_id,
             "setpoint": None if sp is None else {"pitch_cmd_rad": sp.pitch_cmd_rad, "roll_cmd_rad": sp.roll_cmd_rad,
                                                  "climb_rate_cmd_m_s": sp.climb_rate_cmd_m_s},
+            "setpoint_sent": sent,  # false: computed, not sent (no heading yet, a link error, or none due)
             "mocap_age_s": self._mocap_age_s(now),
         }
         if est is not None:

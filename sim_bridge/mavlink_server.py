@@ -81,6 +81,17 @@ class MavlinkServer(TelemetryServer):
             conn.first_byte = False  # speak MAVLink 2 whatever the first datagram's magic byte is
             self.signing.install(conn, i)
             self.links.append(Link(u, conn))
+            self._apply_stream_rate(i)
+
+    def _apply_stream_rate(self, i: int) -> None:
+        """Link i's ATTITUDE and ATTITUDE_QUATERNION intervals from SRi_EXTRA1 [Hz] (0: off)."""
+        name = f"SR{i}_EXTRA1"
+        if i >= len(self.links) or name not in self.params:
+            return
+        hz = self.params[name]
+        link = self.links[i]
+        link.intervals_s["ATTITUDE"] = 1.0 / hz if hz > 0 else -1.0
+        link.intervals_s["ATTITUDE_QUATERNION"] = 2.0 / hz if hz > 0 else -1.0
 
     def refuse(self, reason: str) -> None:
         self.refused[reason] += 1
@@ -379,6 +390,8 @@ class MavlinkServer(TelemetryServer):
         elif result == SetResult.CLAMPED:
             self.statustext(Severity.WARNING, f"{name} clamped to {value:g}", [link])
         self.log(f"PARAM {name} = {value} ({result.value})")
+        if name.startswith("SR") and name.endswith("_EXTRA1") and name[2:-7].isdigit():
+            self._apply_stream_rate(int(name[2:-7]))
         self._param_value(link, name)
         for lk in self.links:  # ArduPilot broadcasts the new value to every channel
             if lk is not link:

@@ -43,6 +43,8 @@ class ParamSpec:
     doc: str = ""
 
 
+STREAM_RATE_LINKS = 4   # SR0_EXTRA1 .. SR3_EXTRA1, as ArduCopter's SRn_ per MAVLink serial port
+
 # GUID_OPTIONS bit 3: SET_ATTITUDE_TARGET's thrust field is thrust, not a climb rate (ArduCopter).
 GUID_OPTIONS_SET_ATTITUDE_TARGET_THRUST = 8
 
@@ -70,6 +72,11 @@ SPECS: tuple[ParamSpec, ...] = (
               "hover thrust (0..1), used when GUID_OPTIONS makes thrust raw"),
     ParamSpec("ARMING_CHECK", 1, 0, 1, ParamType.INT32, "1: refuse arming in non-armable modes"),
     ParamSpec("FRAME_CLASS", 1, 1, 1, ParamType.INT8, "1: quad (read only in effect)"),
+    *(ParamSpec(f"SR{i}_EXTRA1", 20, 0, 50, ParamType.INT16,
+                f"Hz, ATTITUDE on MAVLink link {i} (the bridge's --mavlink order; ATTITUDE_QUATERNION at half the "
+                "rate); 0: neither until a client asks (SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM). Lock-step "
+                "still ends each period with an ATTITUDE, its step marker")
+      for i in range(STREAM_RATE_LINKS)),
 )
 
 

@@ -14,7 +14,7 @@ from pymavlink import mavutil
 from mavp.flightlog import read_records
 from mavp.wire import GoalOrbit, GoalRequest, encode, key, mocap_key
 from onboard.model.layout import POS, VEL
-from tests.stack._stack import events, running_stack, scenario, wait_for
+from tests.stack._stack import BASE, events, running_stack, scenario, wait_for
 
 MAV = mavutil.mavlink
 
@@ -70,6 +70,44 @@ def test_the_stack_flies_refuses_bad_goals_and_input_and_yields_to_the_pilot(tmp
     first_pilot = next(i for i, c in enumerate(cycles) if c["state"] == "pilot")
     after = cycles[first_pilot:]
     assert len(after) > 10 and all(c["setpoint"] is None for c in after)
+
+
+def test_without_attitude_from_the_autopilot_no_setpoint_goes_out_until_it_streams(tmp_path: Path) -> None:
+    """An autopilot that streams no ATTITUDE (SR0_EXTRA1 = 0 on the onboard link) gives no heading to hold:
+    the onboard side sends no setpoint and says why, once; when a ground station turns the stream on, it flies.
+    Real time: lock-step ends every period with an ATTITUDE (its step marker)."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        gcs_port = s.getsockname()[1]
+    gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
+    # real time: the simulated clock runs from the bridge's start, so leave room for a slow start on a loaded machine
+    sc = scenario(autopilot_params={"SR0_EXTRA1": 0}, duration_s=150.0)
+    try:
+        with running_stack(tmp_path, sc, lockstep=False, extra_mavlink=(f"udpout:127.0.0.1:{gcs_port}",)) \
+                as (run, client):
+            run.take_off(client)
+            assert client.send_goal((0.5, 0.0, 1.0)).accepted
+            wait_for(lambda: any("no ATTITUDE" in e for e in events(client)), 30, "the no-heading event", run)
+            wait_for(lambda: client.state.flight_state == "nmpc", 20, "the planner's take-over", run)
+            t_quiet = client.state.stamp_s
+            wait_for(lambda: client.state.stamp_s > t_quiet + 1.0, 30, "a second without ATTITUDE", run)
+            assert np.linalg.norm(np.asarray(client.state.pos_enu_m)[:2] - BASE["start_enu_m"][:2]) < 0.1
+            gcs.wait_heartbeat(timeout=10)
+            gcs.mav.param_set_send(1, 1, b"SR0_EXTRA1", 20, MAV.MAV_PARAM_TYPE_INT16)
+            wait_for(lambda: np.linalg.norm(np.asarray(client.state.pos_enu_m) - (0.5, 0.0, 1.0)) < 0.2, 60,
+                     "the flight to the goal once ATTITUDE streams", run)
+    finally:
+        gcs.close()
+    cycles = _cycles(tmp_path / "onboard.mcap")
+    planned = [c for c in cycles if c["state"] == "nmpc"]
+    quiet = [c for c in planned if c["autopilot_attitude_ned_rad"] is None]  # before the first ATTITUDE
+    assert len(quiet) >= 5 and all(c["setpoint"] is not None and not c["setpoint_sent"] for c in quiet)
+    flown = [c for c in planned if c["autopilot_attitude_ned_rad"] is not None]
+    # the cycle in which the first ATTITUDE came (after its send decision, before its record) sent nothing
+    assert len(flown) > 10 and all(c["setpoint_sent"] for c in flown[1:])
+    assert sum("no ATTITUDE" in e for e in events(client)) == 1
 
 
 def test_stopping_mocap_holds_level_then_lands_in_the_simulated_vehicle(tmp_path: Path) -> None:
