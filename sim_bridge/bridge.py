@@ -26,7 +26,8 @@ Clocks
     a NAMED_VALUE_INT ``MOCAP_SEQ`` with the newest published mocap ``frame_seq`` that carried the
     vehicle's pose (so a client can wait until that pose has reached it, e.g. through the ground station;
     the vehicle goes out last in its frame, so the frame's other bodies are then in too), and ends the
-    period with exactly one ATTITUDE and then one LOCAL_POSITION_NED stamped with the new ``time_boot_ms``:
+    period with exactly one ATTITUDE (on each link whose ATTITUDE stream is on: ``SRn_EXTRA1`` > 0 or a
+    client's request) and then one LOCAL_POSITION_NED stamped with the new ``time_boot_ms``:
     LOCAL_POSITION_NED is the "step done" marker.
   - while it waits, HEARTBEAT keeps going at 1 Hz of wall time (so clients find and keep the link) and
     every other command (mode, arm, take-off, parameters) is handled at once without advancing time.
@@ -255,8 +256,11 @@ class Bridge:
             if duration_s is not None:
                 target = min(target, duration_s)
             if target - self.plant.t_s > MAX_LAG_S:
+                # drop the backlog: from here on simulated time runs at `speed` from where it is (it was
+                # `+=`, which put the clock further ahead at every overrun: once behind, the loop raced
+                # flat out for the rest of the run, ~3x real time on a loaded 2-core machine)
                 self.overruns += 1
-                sim0 += target - self.plant.t_s - dt
+                sim0 -= target - self.plant.t_s - dt
                 target = self.plant.t_s + dt
             # streams are sent after every step, not once per batch: a loop that fell behind (a loaded
             # machine, a high --speed) steps several periods at once, and each stream must still go out
@@ -290,8 +294,9 @@ class Bridge:
             # (through the ground station) before it computes the next period
             self.server._each(None, "named_value_int", int(self.plant.t_s * 1000), b"MOCAP_SEQ",
                               int(self.last_mocap_seq))
-            for name in LOCKSTEP_MARKERS:
-                self.server.send_message(name)
+            for name in LOCKSTEP_MARKERS:  # ATTITUDE only where it streams (SRn_EXTRA1 = 0: off, as the rate)
+                self.server.send_message(name, [lk for lk in self.server.links
+                                                if name != "ATTITUDE" or lk.intervals_s.get(name, 0.0) > 0])
         self.server.ack_step(req)
 
     # --- end --------------------------------------------------------------------------------------

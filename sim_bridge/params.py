@@ -74,8 +74,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("FRAME_CLASS", 1, 1, 1, ParamType.INT8, "1: quad (read only in effect)"),
     *(ParamSpec(f"SR{i}_EXTRA1", 20, 0, 50, ParamType.INT16,
                 f"Hz, ATTITUDE on MAVLink link {i} (the bridge's --mavlink order; ATTITUDE_QUATERNION at half the "
-                "rate); 0: neither until a client asks (SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM). Lock-step "
-                "still ends each period with an ATTITUDE, its step marker")
+                "rate); 0: neither until a client asks (SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM), and no "
+                "ATTITUDE in lock-step's end-of-period markers either")
       for i in range(STREAM_RATE_LINKS)),
 )
 

@@ -137,6 +137,39 @@ def test_streams_follow_simulated_time_and_truth_is_written_with_clearances(tmp_
     assert np.all(np.diff(times)[1:] == 100), np.diff(times)
 
 
+def test_after_falling_behind_real_time_the_bridge_drops_the_backlog_and_keeps_real_time(tmp_path):
+    """The bridge stopped for 1 s (SIGSTOP: a loaded machine) drops the backlog and goes on at real time, not
+    ahead of it: the drop-the-backlog step used to put its clock further ahead at every overrun, and once
+    behind, the bridge then ran flat out for the rest of the run."""
+    import signal
+
+    proc, client, _ = start(tmp_path)
+    seen: list[tuple[float, float]] = []               # (wall time received, simulated time) of each ATTITUDE
+
+    def listen(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            msg = client.wait_type("ATTITUDE")
+            seen.append((time.monotonic(), msg.time_boot_ms / 1e3))
+
+    try:
+        assert proc.proc is not None
+        listen(0.5)
+        proc.proc.send_signal(signal.SIGSTOP)
+        time.sleep(1.0)
+        proc.proc.send_signal(signal.SIGCONT)
+        t_cont = time.monotonic()
+        listen(2.5)
+    finally:
+        client.close()
+        proc.__exit__(None, None, None)
+    after = np.array([p for p in seen if p[0] > t_cont + 0.3])  # past the one overrun
+    assert len(after) > 20
+    rate = (after[-1, 1] - after[0, 1]) / (after[-1, 0] - after[0, 0])
+    # never ahead of real time (the old code: 1.7 x here); below it only if the machine is too loaded to keep up
+    assert 0.3 < rate < 1.1, f"simulated time ran at {rate:.2f} x real time after the stall"
+
+
 def test_a_misspelled_config_key_stops_the_bridge_with_the_legal_keys(tmp_path):
     cfg = tmp_path / "bad.yaml"
     cfg.write_text("start_pos_enu: [0, 0, 0]\n")

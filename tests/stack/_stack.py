@@ -39,8 +39,8 @@ def wait_for(cond: Callable[[], Any], timeout_s: float, what: str, run: SimRun |
 
 
 @contextlib.contextmanager
-def running_stack(tmp: Path, sc: Scenario, lockstep: bool = True, **kw: Any) -> Iterator[tuple[SimRun, GroundClient]]:
-    run = SimRun(sc, tmp, seed=0, lockstep=lockstep, quiet=True, **kw)
+def running_stack(tmp: Path, sc: Scenario, **kw: Any) -> Iterator[tuple[SimRun, GroundClient]]:
+    run = SimRun(sc, tmp, seed=0, lockstep=True, quiet=True, **kw)
     run.start()
     try:
         with zenoh.open(peer_config(listen=["tcp/127.0.0.1:0"], connect=[run.hub()])) as session:

@@ -74,19 +74,16 @@ def test_the_stack_flies_refuses_bad_goals_and_input_and_yields_to_the_pilot(tmp
 
 def test_without_attitude_from_the_autopilot_no_setpoint_goes_out_until_it_streams(tmp_path: Path) -> None:
     """An autopilot that streams no ATTITUDE (SR0_EXTRA1 = 0 on the onboard link) gives no heading to hold:
-    the onboard side sends no setpoint and says why, once; when a ground station turns the stream on, it flies.
-    Real time: lock-step ends every period with an ATTITUDE (its step marker)."""
+    the onboard side sends no setpoint and says why, once; when a ground station turns the stream on, it flies."""
     import socket
 
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         gcs_port = s.getsockname()[1]
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255)
-    # real time: the simulated clock runs from the bridge's start, so leave room for a slow start on a loaded machine
-    sc = scenario(autopilot_params={"SR0_EXTRA1": 0}, duration_s=150.0)
+    sc = scenario(autopilot_params={"SR0_EXTRA1": 0})
     try:
-        with running_stack(tmp_path, sc, lockstep=False, extra_mavlink=(f"udpout:127.0.0.1:{gcs_port}",)) \
-                as (run, client):
+        with running_stack(tmp_path, sc, extra_mavlink=(f"udpout:127.0.0.1:{gcs_port}",)) as (run, client):
             run.take_off(client)
             assert client.send_goal((0.5, 0.0, 1.0)).accepted
             wait_for(lambda: any("no ATTITUDE" in e for e in events(client)), 30, "the no-heading event", run)
@@ -107,7 +104,8 @@ def test_without_attitude_from_the_autopilot_no_setpoint_goes_out_until_it_strea
     flown = [c for c in planned if c["autopilot_attitude_ned_rad"] is not None]
     # the cycle in which the first ATTITUDE came (after its send decision, before its record) sent nothing
     assert len(flown) > 10 and all(c["setpoint_sent"] for c in flown[1:])
-    assert sum("no ATTITUDE" in e for e in events(client)) == 1
+    logged = [r.data["text"] for r in read_records(tmp_path / "onboard.mcap", topics={"/events"})]
+    assert sum("no ATTITUDE" in e for e in logged) == 1  # the onboard log keeps every event (the client the last few)
 
 
 def test_stopping_mocap_holds_level_then_lands_in_the_simulated_vehicle(tmp_path: Path) -> None:
