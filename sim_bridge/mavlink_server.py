@@ -47,11 +47,14 @@ from sim_bridge.mavlink_telemetry import (
     mavutil,
     normalise_uri,
 )
-from sim_bridge.params import ParamServer, SetResult
+from sim_bridge.params import STREAM_RATE_LINKS, ParamServer, SetResult
 from sim_bridge.signing import SigningGuard
 
 __all__ = ["DEFAULT_INTERVALS_S", "Link", "MavlinkServer", "Origin", "Snapshot", "StepRequest", "mode_name",
            "normalise_uri"]
+
+STREAM_RATE_PARAMS = {f"SR{i}_EXTRA1": i for i in range(STREAM_RATE_LINKS)}  # PARAM_SET of these re-rates link i
+
 
 @dataclass
 class StepRequest:
@@ -85,10 +88,9 @@ class MavlinkServer(TelemetryServer):
 
     def _apply_stream_rate(self, i: int) -> None:
         """Link i's ATTITUDE and ATTITUDE_QUATERNION intervals from SRi_EXTRA1 [Hz] (0: off)."""
-        name = f"SR{i}_EXTRA1"
-        if i >= len(self.links) or name not in self.params:
+        if i >= min(len(self.links), STREAM_RATE_LINKS):
             return
-        hz = self.params[name]
+        hz = self.params[f"SR{i}_EXTRA1"]
         link = self.links[i]
         link.intervals_s["ATTITUDE"] = 1.0 / hz if hz > 0 else -1.0
         link.intervals_s["ATTITUDE_QUATERNION"] = 2.0 / hz if hz > 0 else -1.0
@@ -390,8 +392,8 @@ class MavlinkServer(TelemetryServer):
         elif result == SetResult.CLAMPED:
             self.statustext(Severity.WARNING, f"{name} clamped to {value:g}", [link])
         self.log(f"PARAM {name} = {value} ({result.value})")
-        if name.startswith("SR") and name.endswith("_EXTRA1") and name[2:-7].isdigit():
-            self._apply_stream_rate(int(name[2:-7]))
+        if name in STREAM_RATE_PARAMS:
+            self._apply_stream_rate(STREAM_RATE_PARAMS[name])
         self._param_value(link, name)
         for lk in self.links:  # ArduPilot broadcasts the new value to every channel
             if lk is not link:
