@@ -40,7 +40,7 @@ from onboard.link.session import CommandResult, CopterMode, LinkError, VehicleSe
 from onboard.model.geometry import ellipsoid_axes_from_cuboid, quadric
 from onboard.model.params import load_vehicle
 from onboard.planner.config import load_planner_config
-from onboard.planner.planner import Planner
+from onboard.planner.planner import Planner, PlannerInputError
 from onboard.planner.types import OBSTACLE_KINDS, ObstacleEstimate, PlanResult, Setpoint
 from onboard.safety.fsm import Command, Decision, FlightState, FlightStateMachine, Inputs, Request, SetpointSource
 from onboard.scene import SceneLogger, log_event
@@ -133,6 +133,7 @@ class Onboard:
         self.goal_orbit: wire.GoalOrbit | None = None   # a moving goal, evaluated every cycle (_move_goal)
         self._orbit_t0: float | None = None              # when it started moving
         self.hold_point: np.ndarray | None = None
+        self._cable_told: set[str] = set()               # the cable-length events already given
         self.last_plan: PlanResult | None = None
         self._tail: tuple[float, np.ndarray] | None = None  # the last fresh plan's time and inputs (HOLD)
         self.events: deque[tuple[float, str]] = deque(maxlen=1000)  # the log keeps them all
@@ -192,6 +193,24 @@ class Onboard:
             if float(quadric(p, tr.center_enu_m, axes)) <= 0.0:
                 return f"goal is inside obstacle '{tr.name}' (its bounding ellipsoid S_o)"
         return None
+
+    def _sync_cable_length(self, est: Estimate) -> None:
+        """Plan with the cable length the estimator uses (measured online, estimation.cable); the first
+        change and a refused value are told once each as events."""
+        length = est.cable_length_m
+        if not math.isfinite(length) or abs(length - self.planner.cable_length_m) < 1e-6:
+            return
+        try:
+            self.planner.set_cable_length(length)
+        except PlannerInputError as exc:
+            if "refused" not in self._cable_told:
+                self._cable_told.add("refused")
+                self._event(f"cable length estimate not used: {exc}")
+            return
+        if "measured" not in self._cable_told:
+            self._cable_told.add("measured")
+            self._event(f"cable length measured: {length:.3f} m (configured {self.vehicle.cable_length_m:.3f} m); "
+                        "the planner uses it from now on")
 
     # --- mocap ---------------------------------------------------------------------------------------
     def _forward_mocap(self, pose: wire.MocapPose) -> None:
@@ -423,6 +442,7 @@ class Onboard:
             assert est_plan is not None
             lag = self.cfg.actuation_lag_s
             force = est_plan.disturbance_n if self.cfg.use_disturbance_estimate else None
+            self._sync_cable_length(est_plan)
             plan = self.planner.solve(est_plan.x, target, self._obstacles((now or 0.0) + lag), disturbance_n=force)
             extra = sum(x for a, b, x in self.cfg.inject_planner_overrun if a <= (now or 0.0) < b)
             if extra > 0:  # an injected fault: the planner step overruns
@@ -584,7 +604,8 @@ class Onboard:
         }
         if est is not None:
             rec["estimate"] = {"x": est.x, "cov_diag": est.cov_diag, "healthy": est.healthy, "nis": est.nis,
-                               "age_s": est.age_s, "disturbance_n": est.disturbance_n}
+                               "age_s": est.age_s, "disturbance_n": est.disturbance_n,
+                               "cable_length_m": est.cable_length_m}
         if plan is not None:
             rec["plan"] = {"status": plan.status.name, "iterations": plan.iterations,
                            "solve_ms": plan.solve_time_s * 1e3, "max_slack": plan.max_slack,

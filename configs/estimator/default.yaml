@@ -45,3 +45,13 @@ gate_probability: 0.9999          # NIS gate: chi-square quantile (5 dof: 25.7)
 max_consecutive_rejections: 12    # 0.1 s at 120 Hz, then re-initialise from the measurement
 healthy_max_age_s: 0.25
 healthy_max_pos_std_m: 0.10
+# The cable length, measured online (onboard.estimation.cable): the mean suspension-to-payload distance
+# over frames with the payload off the floor and within 15 % of the configured length. It replaces the
+# configured (tape-measured) length in the UKF's model and the planner after 60 samples (0.5 s at 120 Hz).
+# A 5 % error otherwise misplaces the planned payload by up to 4 cm at a 45 deg swing.
+cable:
+  enabled: true
+  time_constant_s: 2.0
+  min_samples: 60
+  max_relative_error: 0.15
+  min_payload_height_m: 0.10

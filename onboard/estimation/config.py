@@ -18,6 +18,7 @@ from typing import Literal
 from pydantic import Field, NonNegativeFloat, PositiveFloat
 
 from mavp.schema import CONFIG_DIR, StrictModel, load_yaml
+from onboard.estimation.cable import CableEstimateConfig
 
 ESTIMATOR_DIR = CONFIG_DIR / "estimator"
 
@@ -98,6 +99,7 @@ class EstimatorConfig(StrictModel):
                                          description="unhealthy when the position std exceeds this")
     init_rate_var: float = Field(default=1.0, gt=0,
                                  description="q_dot variance when initialised from a first frame")
+    cable: CableEstimateConfig = CableEstimateConfig()
     vehicle_body: str = "vehicle"
     payload_body: str = "payload"
 

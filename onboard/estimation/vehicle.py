@@ -32,6 +32,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from mavp.wire import MocapPose
+from onboard.estimation.cable import CableLengthEstimator
 from onboard.estimation.config import EstimatorConfig
 from onboard.estimation.lkf import InputModelKF
 from onboard.estimation.measurement import (
@@ -41,7 +42,7 @@ from onboard.estimation.measurement import (
 )
 from onboard.estimation.ukf import MechanicalUKF
 from onboard.model.layout import NU, NX, POS, SWING, SWING_RATE, VEL, X_CLIMB, XC, XQ
-from onboard.model.params import VehicleParams
+from onboard.model.params import CABLE_LENGTH_INDEX, VehicleParams
 
 
 class EstimatorInputError(ValueError):
@@ -69,7 +70,9 @@ class Estimate:
     """The state estimate at ``t_s`` (mocap clock). ``x`` is the model's state vector (layout.STATE_NAMES);
     ``cov_diag`` its variances. ``age_s`` is the time since the last accepted mocap frame.
     ``disturbance_n`` is the estimated external force on the quadrotor, ENU [N] (the model's w[0:3]), and
-    ``disturbance_cov_diag`` its variances [N^2]; both zeros when ``ukf.disturbance`` is disabled."""
+    ``disturbance_cov_diag`` its variances [N^2]; both zeros when ``ukf.disturbance`` is disabled.
+    ``cable_length_m`` is the cable length the filters use: measured online with ``cable.enabled``
+    (:mod:`onboard.estimation.cable`), else the configured one."""
 
     t_s: float
     x: np.ndarray
@@ -87,6 +90,7 @@ class Estimate:
     counters: EstimatorCounters = field(default_factory=EstimatorCounters)
     disturbance_n: np.ndarray = field(default_factory=lambda: np.zeros(3))
     disturbance_cov_diag: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    cable_length_m: float = math.nan
 
 
 @dataclass(frozen=True, slots=True)
@@ -105,6 +109,7 @@ class VehicleEstimator:
         self.vehicle = vehicle
         self.lkf = InputModelKF(config, vehicle)
         self.ukf = MechanicalUKF(config, vehicle.to_vector())
+        self.cable = CableLengthEstimator(config.cable, vehicle.cable_length_m)
         self._initial = initial
         self._t: float | None = None          # filter time
         self._t_accepted: float | None = None
@@ -114,6 +119,7 @@ class VehicleEstimator:
         self._cmd_u: list[np.ndarray] = []
         self._counts = {f: 0 for f in EstimatorCounters.__dataclass_fields__}
         self._consecutive_rejections = 0
+        self._payload_fused = False  # whether the last frame's payload marker was fused (the cable's samples)
         self._gate_q = float(chi2.ppf(config.gate_probability, 5))
         self._gate_pos = float(chi2.ppf(config.gate_probability, 3))
         self._gate_att = float(chi2.ppf(config.gate_probability, 2))
@@ -155,11 +161,14 @@ class VehicleEstimator:
             if t < self._t or (self._last_stamp is not None and t < self._last_stamp):
                 return self._reject("rejected_out_of_order")
         meas = configuration_from_mocap(vehicle_pose, payload, self.vehicle)
+        self._payload_fused = False   # set where the frame's payload marker is fused (not gated out)
         if self._t is None:
             used = self._initialise(meas)
         else:
             self._propagate(t)
             used = self._correct(meas)
+        if self._payload_fused and payload is not None:
+            self._measure_cable(t, meas, float(payload.pos_enu_m[2]))
         if self._t is not None:
             self._last_seq, self._last_stamp = vehicle_pose.frame_seq, t
         return used
@@ -224,7 +233,8 @@ class VehicleEstimator:
                         swing_rad=x[SWING].copy(), swing_rate_rad_s=x[SWING_RATE].copy(),
                         pitch_rad=float(pitch), roll_rad=float(roll), healthy=healthy, age_s=float(age),
                         nis=self.nis, nis_attitude=self.nis_attitude, counters=self.counters,
-                        disturbance_n=self.ukf.force, disturbance_cov_diag=self.ukf.force_var)
+                        disturbance_n=self.ukf.force, disturbance_cov_diag=self.ukf.force_var,
+                        cable_length_m=self.cable.value_m)
 
     def _initialise(self, meas: ConfigurationMeasurement) -> bool:
         q = meas.q
@@ -294,6 +304,7 @@ class VehicleEstimator:
             return True
         self.ukf.update(z, position_only, R)
         self._consecutive_rejections = 0
+        self._payload_fused = not position_only
         return self._accept(meas.stamp_s)
 
     def _accept(self, stamp_s: float) -> bool:
@@ -307,7 +318,12 @@ class VehicleEstimator:
             return None
         if meas.swing_rad is None:
             return np.eye(3) * std**2
-        return configuration_covariance(meas.swing_rad, self.vehicle.cable_length_m, std)
+        return configuration_covariance(meas.swing_rad, self.cable.value_m, std)
+
+    def _measure_cable(self, t: float, meas: ConfigurationMeasurement, payload_z_m: float) -> None:
+        """Feed the cable-length estimate; once it is ready the UKF's model swings on it."""
+        if self.cable.update(t, meas.cable_length_m, payload_z_m):
+            self.ukf.p[CABLE_LENGTH_INDEX] = self.cable.value_m
 
     def _command_at(self, t: float) -> tuple[np.ndarray, float]:
         """The command active at t and the time the next one takes over (inf if none)."""

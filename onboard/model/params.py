@@ -112,6 +112,7 @@ PARAM_NAMES: tuple[str, ...] = (
     *_io_names("pitch"), *_io_names("roll"), *_io_names("climb"),
 )
 N_PARAMS = len(PARAM_NAMES)
+CABLE_LENGTH_INDEX = PARAM_NAMES.index("l")  # where l sits in the parameter vector (changed online)
 
 
 def load_vehicle(name_or_path: str | Path = DEFAULT_VEHICLE) -> VehicleParams:

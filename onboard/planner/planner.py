@@ -18,6 +18,7 @@ or workspace constraint (its slack s_0 > 0) or a state bound.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -26,7 +27,7 @@ import numpy as np
 
 from onboard.model.geometry import ellipsoid_axes_from_cuboid
 from onboard.model.layout import NU, NX, POS, VEL
-from onboard.model.params import VehicleParams
+from onboard.model.params import CABLE_LENGTH_INDEX, VehicleParams
 from onboard.planner import refuge, stall
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
@@ -137,6 +138,21 @@ class Planner:
     @property
     def consecutive_failures(self) -> int:
         return self._failures
+
+    @property
+    def cable_length_m(self) -> float:
+        """The cable length the plans are made with (the vehicle's, until :meth:`set_cable_length`)."""
+        return float(self.problem.pv[CABLE_LENGTH_INDEX])
+
+    def set_cable_length(self, length_m: float) -> None:
+        """Plan from now on with cable length ``length_m`` (e.g. measured online by the estimator). Only
+        the model's parameter vector changes: nothing is rebuilt. Within +-50 % of the
+        configured length, else PlannerInputError (a wrong length would misplace the payload)."""
+        l_cfg = self.vehicle.cable_length_m
+        if not (math.isfinite(length_m) and 0.5 * l_cfg <= length_m <= 1.5 * l_cfg):
+            raise PlannerInputError(f"cable length {length_m} m is not within 50 % of the configured "
+                                    f"{l_cfg} m")
+        self.problem.pv[CABLE_LENGTH_INDEX] = float(length_m)
 
     # --- one solve -------------------------------------------------------------------------------
     def solve(self, x0: np.ndarray, goal_enu_m: Vec3, obstacles: Sequence[ObstacleEstimate] = (),

@@ -67,7 +67,7 @@ from onboard.model.geometry import cable_cpa, ellipsoid_axes_from_cuboid, quadri
 from onboard.model.integrators import rk2
 from onboard.model.kinematics import cable_vector
 from onboard.model.layout import IDX, NU, NW, NX, POS, SWING, SWING_RATE, VEL
-from onboard.model.params import N_PARAMS, PARAM_NAMES, VehicleParams
+from onboard.model.params import CABLE_LENGTH_INDEX, N_PARAMS, PARAM_NAMES, VehicleParams
 from onboard.planner.config import PlannerConfig
 from onboard.planner.steering import steering_direction
 from onboard.planner.types import ObstacleEstimate, Vec3
@@ -78,7 +78,7 @@ SLOT_FIELDS = 13            # centre (3), axes S_o (3), axes S_o cable (3), axes
 PARKED_CENTER = np.array([100.0, 100.0, 100.0])   # where an empty slot sits (masked by a_j = 0 anyway)
 PLANAR_AXIS_M = 1.0e3       # S_e's vertical semi-axis for an obstacle spanning the room's height (planar field)
 BODIES = ("quadrotor", "payload", "cable")
-_L_IDX = PARAM_NAMES.index("l")
+_L_IDX = CABLE_LENGTH_INDEX
 _G_IDX = PARAM_NAMES.index("g")
 ENVELOPE_EPS = 1.0e-3       # [rad] smooths the swing amplitude's square root at rest
 

@@ -10,7 +10,9 @@ import typer
 from typer.testing import CliRunner
 
 from mavp.eval.cli import eval_campaign
+from mavp.flightlog import read_records
 from mavp.schema import CONFIG_DIR
+from onboard.model.params import default_vehicle
 
 
 def _app() -> typer.Typer:
@@ -47,6 +49,13 @@ def test_a_two_run_campaign_flies_reports_and_resumes_without_flying_again(tmp_p
         assert len(ev["series"]["swing_theta_deg"]) > 10
     mm = json.loads((out / "runs" / "base" / "mismatch" / "seed00" / "run.json").read_text())
     assert mm["scenario"]["fidelity"]["payload_mass_scale"] in (0.8, 1.2)
+    # the onboard process measured the mismatched cable (+-5 %) from mocap and planned with it
+    scale = mm["scenario"]["fidelity"]["cable_length_scale"]
+    assert scale in (0.95, 1.05)
+    cycles = [r.data for r in read_records(out / "runs" / "base" / "mismatch" / "seed00" / "onboard.mcap",
+                                           topics={"/onboard/cycle"}) if "estimate" in r.data]
+    flown = default_vehicle().cable_length_m * scale
+    assert abs(cycles[-1]["estimate"]["cable_length_m"] - flown) < 3e-3, (cycles[-1]["estimate"], flown)
     again = CliRunner().invoke(_app(), args)
     assert again.exit_code == 0, again.output
     assert json.loads(again.output.splitlines()[0]) == {"runs": 2, "flown": 0, "skipped": 2, "wall_s": 0.0}
