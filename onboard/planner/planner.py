@@ -496,12 +496,15 @@ class Planner:
     def _refine(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, budget: float | None,
                 t0: float) -> tuple[RawOutcome, _Assessed]:
         """``solver.refine_iterations``: while the plan's rollout needs slack (a planning violation, e.g. the
-        millimetres one RTI step leaves on an active constraint), take another SQP iteration from it at the
+        millimetres one RTI step leaves on an active constraint, or the swing envelope's s_e), take another SQP
+        iteration from it at the
         same state, if the budget allows; keep the better plan (by objective, slack priced in)."""
         a = self._assess(x0, raw.iterate.U, raw.iterate.X, sp)
         iterations = raw.iterations
         for _ in range(self.config.solver.refine_iterations):
-            if float(np.max(a.S[:ENVELOPE_SLACK, 1:])) <= SLACK_TOL:  # the envelope's residue is no planning violation
+            # the envelope's residue too: it is no planning violation, but a second iteration off it flew better
+            # (head-on N = 14, 16 runs: without, one run breached a wall by 1 cm and one never arrived)
+            if float(np.max(a.S[:, 1:])) <= SLACK_TOL:
                 break
             left = None if budget is None else budget - (time.perf_counter() - t0)
             if left is not None and left < 0.5 * (time.perf_counter() - t0):
