@@ -161,6 +161,7 @@ class StatusMsg(msgspec.Struct, frozen=True, tag="status"):
     latency_ms: float
     nearest_clearance_m: float
     wire_malformed: int = 0
+    goal_id: int = -1          # the goal the onboard process holds (-1: none); published idle too, unlike state
     schema_version: int = SCHEMA_VERSION
 
 

@@ -583,7 +583,8 @@ class Onboard:
             deadline_misses=self.stats.deadline_misses,
             latency_ms=latency_ms if math.isfinite(latency_ms) else 0.0,
             nearest_clearance_m=min(self._nearest_clearance(est, stamp), 1e9),
-            wire_malformed=self.ground.mocap_malformed() + self.ground.counters.queries_malformed))
+            wire_malformed=self.ground.mocap_malformed() + self.ground.counters.queries_malformed,
+            goal_id=self.goal_id))
 
     def _log_cycle(self, now: float | None, d: Decision, est: Estimate | None, plan: PlanResult | None,
                    sp: Setpoint | None, loop_ms: float, latency_ms: float, mode: str, sent: bool) -> None:

@@ -30,6 +30,7 @@ from mavp.sim.scenario import ResolvedScenario, Scenario, planner_kind, resolve_
 from mavp.zenoh_config import free_tcp_port, peer_config
 
 BRIDGE_STOP_S = 120.0  # a 30-minute flight's truth record is ~70 MB of JSON: writing it takes seconds, more when loaded
+GOAL_WAIT_S = 60.0     # wall time for the onboard process to take the scenario's goal before the take-off
 
 
 class SimRunError(RuntimeError):
@@ -251,6 +252,12 @@ class SimRun:
     def take_off(self, client: Any) -> float:
         """Wait for the onboard process, command the take-off, wait for the hover; the mission start time."""
         self._wait("the onboard process", lambda: "onboard" in client.peers, 120.0)
+        if self.scenario.goal.kind != "none":
+            # the goal is in before the take-off: the ground station's first send finds no onboard process
+            # and its re-send comes on the wall clock, which under load fell after the hover, so the mission
+            # began when the goal happened to arrive (a head-on goal was refused, the person having walked on)
+            self._wait("the onboard process to take the scenario's goal (see ground.out: refused?)",
+                       lambda: client.status is not None and client.status.goal_id >= 0, GOAL_WAIT_S)
         self.say("onboard up; taking off")
         deadline = time.monotonic() + 30
         while True:

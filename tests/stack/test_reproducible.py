@@ -69,3 +69,18 @@ def test_a_moving_goal_moves_on_simulated_time_from_the_planners_take_over(tmp_p
     for c in moving:
         phi = 2.0 * math.pi * (c["t_s"] - t0) / 8.0
         assert math.dist(c["goal_enu_m"], (1.6 * math.cos(phi), 0.4 * math.sin(phi), 1.4)) < 1e-9, c["t_s"]
+
+
+def test_the_goal_is_in_before_the_take_off_even_when_the_ground_stations_resend_comes_late(tmp_path: Path) -> None:
+    # the ground station's first send finds no onboard process yet; its re-send follows on the wall clock.
+    # Under load that fell after the hover, and the mission began whenever it came (a head-on goal was then
+    # refused: the person had walked on). Here the re-send comes 8 s late, long after a take-off's ~1 s.
+    data = load_scenario("simple_task").model_dump(mode="json", exclude_none=True)
+    data.update(duration_s=7.0, end={"hold_at_goal_s": 0.5, "land": False})
+    data["goal"] = {**data["goal"], "resend_s": 8.0}
+    m = run_scenario(Scenario.model_validate(data), tmp_path / "late", quiet=True)
+    events = [r.data["text"] for r in read_records(tmp_path / "late" / "onboard.mcap", topics={"/events"})]
+    accepted = next(i for i, e in enumerate(events) if "accepted" in e and e.startswith("goal"))
+    arming = next(i for i, e in enumerate(events) if e.startswith("idle->arming"))
+    assert accepted < arming, events
+    assert m["reached_goal"] and m["collisions"] == 0
