@@ -13,3 +13,5 @@ ukf:
   disturbance:
     enabled: false                            # the thesis' model has no external force (w = 0)
 dt_ref_s: 0.05
+cable:
+  enabled: false                              # the thesis uses the configured (measured) cable length
