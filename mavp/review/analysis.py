@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from mavp.review.load import FlightData, MocapSeries
+from mavp.review.load import Cycles, FlightData, MocapSeries
 from mavp.sim.metrics import FAILSAFE_WORDS, GOAL_RADIUS_M, time_to_goal
 from onboard.model.layout import IDX, POS
 
@@ -289,11 +289,13 @@ def planner(data: FlightData) -> dict[str, Any]:
     sm = c.solve_ms[ran]
     st = _stats(c.solve_ms)
     slack = c.max_slack[np.isfinite(c.max_slack)]
+    env = c.envelope_slack[np.isfinite(c.envelope_slack)]
     return {"deadline_ms": deadline_ms, "summary": {
         "solves": int(ran.sum()), "solve_ms": st, "deadline_ms": deadline_ms,
         "over_deadline": int(np.sum(sm > deadline_ms)), "status_counts": dict(sorted(counts.items())),
         "failures": int(sum(counts[s] for s in FAILED_STATUSES)),
-        "max_slack": float(slack.max()) if slack.size else None}}
+        "max_slack": float(slack.max()) if slack.size else None,
+        "max_envelope_slack": float(env.max()) if env.size else None}}
 
 
 def loop(data: FlightData) -> dict[str, Any]:
@@ -324,7 +326,14 @@ def nis(data: FlightData) -> dict[str, Any]:
         "inside_band_fraction": float(inside.mean()) if v.size else None,
         "above_band_fraction": float(np.mean(v > hi)) if v.size else None,
         "below_band_fraction": float(np.mean(v < lo)) if v.size else None,
-        "unhealthy_cycles": int(np.sum(~c.healthy & np.all(np.isfinite(c.x), axis=1)))}}
+        "unhealthy_cycles": int(np.sum(~c.healthy & np.all(np.isfinite(c.x), axis=1))),
+        "cable_length_m": _cable(c)}}
+
+
+def _cable(c: Cycles) -> dict[str, float] | None:
+    """The estimator's cable length: first and last value logged (they differ once it has been measured)."""
+    v = c.cable_length_m[np.isfinite(c.cable_length_m)]
+    return {"first_m": float(v[0]), "last_m": float(v[-1])} if v.size else None
 
 
 def mocap(data: FlightData, gap_factor: float = 1.5) -> dict[str, Any]:

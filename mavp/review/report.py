@@ -91,7 +91,8 @@ def render(data: FlightData, an: dict[str, Any], figures: list[tuple[str, str]])
             f"solve time [ms]: {_stats_line(pl['solve_ms'])} ({pl['solves']} solves); deadline "
             f"{fmt(pl['deadline_ms'], 1)} ms, {pl['over_deadline']} over",
             f"status counts: {pl['status_counts']}; failures (FALLBACK/NO_PLAN): {pl['failures']}; "
-            f"max slack {fmt(pl['max_slack'], 6)}"],
+            f"max slack {fmt(pl['max_slack'], 6)}; swing envelope's max slack s_e "
+            f"{fmt(pl.get('max_envelope_slack'), 6)} (ours, no planning violation)"],
         "loop.png": [
             f"cycle compute time [ms]: {_stats_line(lp['loop_ms'])}; deadline misses {lp['deadline_misses']}",
             f"wall-clock period jitter: std {fmt(lp['wall_period_jitter_ms']['std'], 3)} ms, p99 |jitter| "
@@ -102,7 +103,10 @@ def render(data: FlightData, an: dict[str, Any], figures: list[tuple[str, str]])
             f"inside [{ni['band_95'][0]:.3f}, {ni['band_95'][1]:.3f}]: {_pct(ni['inside_band_fraction'])}, "
             f"below {_pct(ni['below_band_fraction'])}, above {_pct(ni['above_band_fraction'])}",
             f"estimator unhealthy in {ni['unhealthy_cycles']} cycles; mostly below the band means the "
-            "measurement noise is smaller than the filter assumes, above means it is larger or the model is off"],
+            "measurement noise is smaller than the filter assumes, above means it is larger or the model is off",
+            *([f"cable length used: {fmt(ni['cable_length_m']['first_m'], 4, ' m')} at the start, "
+               f"{fmt(ni['cable_length_m']['last_m'], 4, ' m')} at the end (measured online: estimation.cable)"]
+              if ni.get("cable_length_m") else [])],
         "mocap.png": [
             f"/mocap/vehicle: {mc['frames']} frames, nominal {fmt(mc.get('nominal_rate_hz'), 1, ' Hz')}, "
             f"{mc.get('dropouts', 0)} dropouts (interval > 1.5 × nominal), longest gap "
