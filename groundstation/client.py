@@ -33,6 +33,7 @@ from mavp.wire import (
     EventMsg,
     GoalOrbit,
     GoalRequest,
+    GoalRoute,
     Reply,
     StatusMsg,
     VehicleState,
@@ -90,15 +91,18 @@ class GroundClient:
             return self._last_goal_id
 
     def send_goal(self, pos_enu_m: Sequence[float], goal_id: int | None = None, timeout_s: float | None = None,
-                  wait_for_route: bool = True, orbit: GoalOrbit | None = None) -> Reply:
+                  wait_for_route: bool = True, orbit: GoalOrbit | None = None,
+                  route: GoalRoute | None = None) -> Reply:
         """Ask the onboard process to fly to ``pos_enu_m`` (with ``orbit``: a goal moving on that ellipse,
-        ``pos_enu_m`` its start); a NaN/inf or wrong length is refused here."""
+        ``pos_enu_m`` its start; with ``route``: waypoints it flies in turn, ``pos_enu_m`` the first); a
+        NaN/inf or wrong length is refused here. (``wait_for_route`` is Zenoh's: wait for a queryable.)"""
         pos = check_goal(pos_enu_m)
-        if orbit is not None and (why := orbit.problem()) is not None:
-            raise InvalidGoalError(why)
+        for shape in (orbit, route):
+            if shape is not None and (why := shape.problem()) is not None:
+                raise InvalidGoalError(why)
         gid = self.new_goal_id() if goal_id is None else int(goal_id)
         req = GoalRequest(stamp_s=float(self.clock()), goal_id=gid, pos_enu_m=pos, source=self.source,
-                          orbit=orbit)
+                          orbit=orbit, route=route)
         return self.query(key(self.vehicle, "goal"), encode(req), timeout_s, wait_for_route)
 
     def send_command(self, command: str, timeout_s: float | None = None, wait_for_route: bool = True) -> Reply:

@@ -145,13 +145,17 @@ class PointGoalProgram(StrictModel):
 
 
 class WaypointGoalProgram(StrictModel):
-    """Fly a list: the next waypoint is sent once VehicleState puts the vehicle within ``tolerance_m``."""
+    """Fly a list. ``onboard`` (default): sent once as a route the onboard process flies on its own clock,
+    switching legs within ``tolerance_m`` (``mavp.wire.GoalRoute``). ``onboard: false``: the ground station
+    sends the next waypoint once VehicleState puts the vehicle within ``tolerance_m`` (each switch then waits
+    for the link, and a lock-step simulation does not repeat)."""
 
     kind: Literal["waypoints"] = "waypoints"
     waypoints_m: tuple[Vec3, ...] = Field(min_length=1)
     tolerance_m: float = Field(default=0.2, gt=0)
     loop: bool = False
     resend_s: float = Field(default=1.0, gt=0)
+    onboard: bool = True
 
 
 class EllipseGoalProgram(StrictModel):

@@ -17,9 +17,11 @@ streamed, the goal moved on the ground station's wall clock: in a lock-step simu
 or slower than real time with the machine's load, at another speed than the scenario's and never twice
 the same.)
 
-Waypoints: leg i targets ``waypoints[i mod n]``; once its goal was accepted and a :class:`VehicleState`
-puts the vehicle within ``tolerance_m`` (Euclidean) of it, leg i + 1 starts (without ``loop`` the program
-is done after the last one). A goal not yet accepted is re-sent every ``resend_s``.
+Waypoints (``onboard: true``, the default): sent once as a :class:`mavp.wire.GoalRoute`, which the onboard
+process flies itself, switching legs on its own clock (:class:`RouteProgram`). With ``onboard: false``
+(:class:`WaypointProgram`): leg i targets ``waypoints[i mod n]``; once its goal was accepted and a
+:class:`VehicleState` puts the vehicle within ``tolerance_m`` (Euclidean) of it, leg i + 1 starts (without
+``loop`` the program is done after the last one). A goal not yet accepted is re-sent every ``resend_s``.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from groundstation.config import (
     PointGoalProgram,
     WaypointGoalProgram,
 )
-from mavp.wire import GoalOrbit, Reply, VehicleState
+from mavp.wire import GoalOrbit, GoalRoute, Reply, VehicleState
 
 Vec3 = tuple[float, float, float]
 
@@ -49,6 +51,7 @@ class GoalIntent:
     leg: int
     pos_enu_m: Vec3
     orbit: GoalOrbit | None = None   # a moving goal: pos_enu_m is its start
+    route: GoalRoute | None = None   # waypoints flown onboard: pos_enu_m is the first
 
 
 class GoalProgram(Protocol):
@@ -132,6 +135,40 @@ class WaypointProgram:
         return f"waypoint {self.leg % n + 1}/{n} {_fmt(self.current_m)}" + ("" if self.accepted else " (pending)")
 
 
+class RouteProgram:
+    """The waypoints as one :class:`GoalRoute` the onboard process flies itself; re-sent every ``resend_s``
+    until answered, like a point goal. Which leg it is on comes back in its state (``goal_enu_m``)."""
+
+    def __init__(self, waypoints_m: tuple[Vec3, ...], tolerance_m: float = 0.2, loop: bool = False,
+                 resend_s: float = 1.0) -> None:
+        points = tuple((float(w[0]), float(w[1]), float(w[2])) for w in waypoints_m)
+        self.route = GoalRoute(waypoints_m=points, tolerance_m=tolerance_m, loop=loop)
+        if (why := self.route.problem()) is not None:
+            raise ValueError(why)
+        self.resend_s = resend_s
+        self.period_s = 0.1
+        self.done = False
+        self.last: Vec3 | None = None     # the onboard process's current waypoint, from its state
+        self._last_sent: float | None = None
+
+    def step(self, t_s: float, state: VehicleState | None) -> GoalIntent | None:
+        if state is not None and state.goal_enu_m is not None:
+            self.last = state.goal_enu_m
+        if self.done or (self._last_sent is not None and t_s - self._last_sent < self.resend_s):
+            return None
+        self._last_sent = t_s
+        return GoalIntent(0, self.route.waypoints_m[0], route=self.route)
+
+    def on_reply(self, intent: GoalIntent, reply: Reply | None) -> None:
+        if reply is not None:
+            self.done = True   # accepted, or rejected with a reason: either way the operator decides
+
+    def describe(self) -> str:
+        n = len(self.route.waypoints_m)
+        where = f", now {_fmt(self.last)}" if self.last is not None else ""
+        return f"route of {n} waypoints (onboard){where}" + ("" if self.done else " (pending)")
+
+
 class EllipseProgram:
     def __init__(self, center_m: tuple[float, float] = (0.0, 0.0), semi_axes_m: tuple[float, float] = (1.6, 0.4),
                  height_m: float = 1.4, period_s: float = 8.0, anticlockwise: bool = True, phase_rad: float = 0.0,
@@ -170,6 +207,8 @@ def make_program(config: GoalProgramConfig) -> GoalProgram | None:
     if isinstance(config, PointGoalProgram):
         return PointProgram(config.point_m, config.resend_s)
     if isinstance(config, WaypointGoalProgram):
+        if config.onboard:
+            return RouteProgram(config.waypoints_m, config.tolerance_m, config.loop, config.resend_s)
         return WaypointProgram(config.waypoints_m, config.tolerance_m, config.loop, config.resend_s)
     if isinstance(config, EllipseGoalProgram):
         return EllipseProgram(config.center_m, config.semi_axes_m, config.height_m, config.period_s,
@@ -218,7 +257,7 @@ class GoalRunner:
         try:
             reply = self.client.send_goal(intent.pos_enu_m, goal_id=gid,
                                           timeout_s=min(self.client.timeout_s, max(self.program.period_s, 0.5)),
-                                          wait_for_route=False, orbit=intent.orbit)
+                                          wait_for_route=False, orbit=intent.orbit, route=intent.route)
         except NoAnswerError as exc:
             error = str(exc)
         self.sent += 1

@@ -94,11 +94,33 @@ class GoalOrbit(msgspec.Struct, frozen=True):
                 self.center_m[1] + self.semi_axes_m[1] * math.sin(phi), self.height_m)
 
 
+class GoalRoute(msgspec.Struct, frozen=True):
+    """Waypoints the onboard process flies in order, switching legs itself: leg i + 1 begins on the first
+    control cycle whose estimate is within ``tolerance_m`` (Euclidean) of leg i's point, on the vehicle's own
+    clock (so a lock-step simulation repeats, and a slow link does not stall the vehicle at each waypoint).
+    Without ``loop`` the last point is held; with it the route starts over."""
+
+    waypoints_m: tuple[Vec3, ...]
+    tolerance_m: float = 0.2
+    loop: bool = False
+
+    def problem(self) -> str | None:
+        """None if usable; else what is wrong (the onboard process refuses the goal with it)."""
+        if not self.waypoints_m:
+            return "route has no waypoints"
+        if not all(len(w) == 3 and all(math.isfinite(c) for c in w) for w in self.waypoints_m):
+            return f"route waypoints {self.waypoints_m} must be finite (x, y, z)"
+        if not (math.isfinite(self.tolerance_m) and self.tolerance_m > 0):
+            return f"route tolerance_m {self.tolerance_m} must be positive"
+        return None
+
+
 class GoalRequest(msgspec.Struct, frozen=True, tag="goal_request"):
     """Fly to ``pos_enu_m``. ``goal_id`` increases per new goal; a moving goal re-sends with the same id.
 
     With ``orbit`` the goal moves on that ellipse on the onboard clock (:class:`GoalOrbit`); ``pos_enu_m``
-    is then its start, ``orbit.position(0)``."""
+    is then its start, ``orbit.position(0)``. With ``route`` it is the route's first waypoint, and the
+    onboard process goes on to the next ones itself (:class:`GoalRoute`)."""
 
     stamp_s: float
     goal_id: int
@@ -106,6 +128,7 @@ class GoalRequest(msgspec.Struct, frozen=True, tag="goal_request"):
     source: str = "ground"
     schema_version: int = SCHEMA_VERSION
     orbit: GoalOrbit | None = None
+    route: GoalRoute | None = None
 
 
 class CommandRequest(msgspec.Struct, frozen=True, tag="command_request"):

@@ -131,6 +131,8 @@ class Onboard:
         self.goal: np.ndarray | None = None
         self.goal_id = -1
         self.goal_orbit: wire.GoalOrbit | None = None   # a moving goal, evaluated every cycle (_move_goal)
+        self.goal_route: wire.GoalRoute | None = None   # waypoints, the legs switched here (_advance_route)
+        self._route_leg = 0
         self._orbit_t0: float | None = None              # when it started moving
         self.hold_point: np.ndarray | None = None
         self._cable_told: set[str] = set()               # the cable-length events already given
@@ -158,7 +160,21 @@ class Onboard:
     # --- goal validation (runs on a Zenoh thread) ----------------------------------------------------
     def _validate_goal(self, goal: wire.GoalRequest) -> str | None:
         """None to accept; else why not. A moving goal (``orbit``) must keep every point of its ellipse in
-        the workspace and out of the static obstacles (people move: where it meets them is the planner's)."""
+        the workspace and out of the static obstacles (people move: where it meets them is the planner's);
+        so must every waypoint of a ``route`` after its first, which is checked as a point goal."""
+        if goal.orbit is not None and goal.route is not None:
+            return "a goal is either moving (orbit) or a route, not both"
+        if goal.route is not None:
+            why = goal.route.problem()
+            if why is not None:
+                return why
+            if tuple(goal.pos_enu_m) != tuple(goal.route.waypoints_m[0]):
+                return "a route's goal position must be its first waypoint"
+            for i, w in enumerate(goal.route.waypoints_m):
+                why = self._validate_goal_point(np.asarray(w, float), static_only=i > 0)
+                if why is not None:
+                    return f"route waypoint {i + 1}: {why}"
+            return None
         if goal.orbit is None:
             return self._validate_goal_point(np.asarray(goal.pos_enu_m, float))
         why = goal.orbit.problem()
@@ -346,14 +362,19 @@ class Onboard:
                 g = self.ground.goals.get_nowait()
             except queue.Empty:
                 break
-            new = g.goal_id != self.goal_id or g.orbit != self.goal_orbit
-            if new or g.orbit is None:  # a moving goal's re-send keeps it where it has moved to
+            new = g.goal_id != self.goal_id or g.orbit != self.goal_orbit or g.route != self.goal_route
+            if new or (g.orbit is None and g.route is None):  # a re-send keeps a moving goal / a route's leg
                 self.goal, self.goal_id = np.asarray(g.pos_enu_m, float), g.goal_id
             if new:
                 self.goal_orbit, self._orbit_t0 = g.orbit, None
-                what = "" if g.orbit is None else (
-                    f" moving on an ellipse {g.orbit.semi_axes_m[0]:g} x {g.orbit.semi_axes_m[1]:g} m, "
-                    f"period {g.orbit.period_s:g} s, from")
+                self.goal_route, self._route_leg = g.route, 0
+                what = ""
+                if g.orbit is not None:
+                    what = (f" moving on an ellipse {g.orbit.semi_axes_m[0]:g} x {g.orbit.semi_axes_m[1]:g} m, "
+                            f"period {g.orbit.period_s:g} s, from")
+                elif g.route is not None:
+                    what = (f" a route of {len(g.route.waypoints_m)} waypoints"
+                            f"{' (looped)' if g.route.loop else ''}, the first")
                 self._event(f"goal {g.goal_id} accepted:{what} {tuple(round(c, 3) for c in g.pos_enu_m)}")
         cmd: Command | None = None
         while True:
@@ -376,6 +397,22 @@ class Onboard:
         tau = 0.0 if self._orbit_t0 is None else now - self._orbit_t0
         self.goal = np.asarray(orbit.position(tau), float)
 
+    def _advance_route(self, est: Estimate | None) -> None:
+        """A route's next leg once the estimate is within its tolerance of this leg's waypoint (the
+        vehicle's own clock: a lock-step run repeats). Without ``loop`` the last waypoint stays the goal."""
+        route = self.goal_route
+        if route is None or est is None or self.goal is None or self.fsm.state is not FlightState.NMPC:
+            return
+        if float(np.linalg.norm(est.pos_enu_m - np.asarray(route.waypoints_m[self._route_leg], float))) \
+                > route.tolerance_m:
+            return
+        n = len(route.waypoints_m)
+        if self._route_leg + 1 >= n and not route.loop:
+            return
+        self._route_leg = (self._route_leg + 1) % n
+        self.goal = np.asarray(route.waypoints_m[self._route_leg], float)
+        self._event(f"route leg {self._route_leg + 1}/{n}: {tuple(round(float(c), 3) for c in self.goal)}")
+
     def cycle(self) -> Decision:
         t0 = time.perf_counter()
         now = self._now()
@@ -396,6 +433,7 @@ class Onboard:
             # the heading at start, from ATTITUDE itself: taken at the first HEARTBEAT (before any ATTITUDE
             # had come) it read 0, and every flight began with an unasked 90-degree yaw after the take-off
             self._yaw_ned = tel.attitude_ned_rad[2]
+        self._advance_route(est)
         goal_reached = bool(est is not None and self.goal is not None
                             and np.linalg.norm(est.pos_enu_m - self.goal) < self.cfg.goal_tolerance_m)
         link_age = self.ground.ground_link_age_s()

@@ -49,8 +49,10 @@ goal:                               # goal program: none | point | waypoints | e
   rate_hz: 10.0                     # re-sent with the same goal_id
   # kind: waypoints
   # waypoints_m: [[-2.0, 0.0, 1.2], [2.0, 0.0, 1.2]]
-  # tolerance_m: 0.2                # next waypoint once VehicleState is this close
+  # tolerance_m: 0.2                # next waypoint once the vehicle is this close
   # loop: false
+  # onboard: true                   # sent once as a route; the onboard process switches the legs itself
+  #                                 # (false: this station sends each one when it sees the last reached)
   # kind: point
   # point_m: [1.0, 0.0, 1.2]
 

@@ -11,10 +11,10 @@ import pytest
 
 from groundstation.client import GroundClient, InvalidGoalError, NoAnswerError
 from groundstation.config import GroundConfig
-from groundstation.goals import EllipseProgram, GoalIntent, GoalRunner, WaypointProgram
+from groundstation.goals import EllipseProgram, GoalIntent, GoalRunner, RouteProgram, WaypointProgram, make_program
 from groundstation.ground import GroundStation
 from mavp.flightlog import FlightLog, read_records
-from mavp.wire import GoalOrbit, GoalRequest, Reply, VehicleState, key
+from mavp.wire import GoalOrbit, GoalRequest, GoalRoute, Reply, VehicleState, key
 
 from ._helpers import VEHICLE, StandInOnboard, wait_for
 
@@ -136,10 +136,12 @@ def test_waypoints_advance_only_once_accepted_and_the_vehicle_is_within_toleranc
     assert prog.done
 
 
-def test_the_ground_station_flies_a_waypoint_list_as_the_vehicle_state_reaches_each(hub, ground_session, tmp_path):
+def test_with_onboard_false_the_ground_station_sends_each_waypoint_as_the_vehicle_state_reaches_it(
+        hub, ground_session, tmp_path):
     cfg = GroundConfig.model_validate({
         "vehicle": VEHICLE, "log_path": None, "mocap": {"kind": "sim"},
-        "goal": {"kind": "waypoints", "waypoints_m": [[0, 0, 1], [1, 0, 1], [1, 1, 1]], "tolerance_m": 0.1}})
+        "goal": {"kind": "waypoints", "waypoints_m": [[0, 0, 1], [1, 0, 1], [1, 1, 1]], "tolerance_m": 0.1,
+                 "onboard": False}})
     onboard = StandInOnboard(hub)
     stop = threading.Event()
     log = FlightLog(tmp_path / "ground.mcap", "ground")
@@ -170,3 +172,27 @@ def test_the_ground_station_flies_a_waypoint_list_as_the_vehicle_state_reaches_e
             if r.data and r.data["accepted"] is not None]   # (a send before the route existed has no reply)
     assert [d["pos_enu_m"] for d in sent] == [[0, 0, 1], [1, 0, 1], [1, 1, 1]]
     assert all(d["accepted"] for d in sent) and [d["goal_id"] for d in sent] == ids
+
+
+def test_a_waypoint_list_goes_out_once_as_a_route_the_onboard_process_flies_itself(hub, ground_session):
+    # the default: one GoalRoute, answered once; the legs are switched onboard (on the vehicle's own clock)
+    prog = make_program(GroundConfig.model_validate({
+        "vehicle": VEHICLE, "goal": {"kind": "waypoints", "waypoints_m": [[0, 0, 1], [1, 0, 1]],
+                                     "tolerance_m": 0.1, "loop": True}}).goal)
+    assert isinstance(prog, RouteProgram)
+    onboard = StandInOnboard(hub)
+    client = GroundClient(ground_session, VEHICLE, timeout_s=2.0)
+    assert client.send_command("arm").accepted   # routes are up
+    runner = GoalRunner(prog, client)
+    runner.start()
+    assert wait_for(lambda: prog.done)
+    time.sleep(0.3)
+    runner.stop()
+    assert len(onboard.goals) == 1
+    g = onboard.goals[0]
+    assert g.route == GoalRoute(((0.0, 0.0, 1.0), (1.0, 0.0, 1.0)), 0.1, True) and g.pos_enu_m == (0.0, 0.0, 1.0)
+    with pytest.raises(InvalidGoalError, match="tolerance_m"):
+        client.send_goal((0.0, 0.0, 1.0), route=GoalRoute(((0.0, 0.0, 1.0),), tolerance_m=0.0))
+    with pytest.raises(ValueError, match="no waypoints"):
+        RouteProgram(())
+    onboard.close()

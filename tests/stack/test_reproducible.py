@@ -84,3 +84,27 @@ def test_the_goal_is_in_before_the_take_off_even_when_the_ground_stations_resend
     arming = next(i for i, e in enumerate(events) if e.startswith("idle->arming"))
     assert accepted < arming, events
     assert m["reached_goal"] and m["collisions"] == 0
+
+
+def _fly_route(out: Path) -> tuple[dict[str, Any], list[str], dict[str, Any]]:
+    data = load_scenario("simple_task").model_dump(mode="json", exclude_none=True)
+    data.update(duration_s=14.0, obstacles=[], end={"hold_at_goal_s": 0.5, "land": False},
+                goal={"kind": "waypoints", "waypoints_m": [[-0.5, 0.0, 1.0], [0.5, 0.5, 1.2], [1.5, 0.0, 1.0]],
+                      "tolerance_m": 0.2})
+    m = run_scenario(Scenario.model_validate(data), out, quiet=True)
+    events = [r.data["text"] for r in read_records(out / "onboard.mcap", topics={"/events"})]
+    return m, events, json.loads((out / "truth.json").read_text())
+
+
+def test_a_waypoint_route_is_flown_onboard_leg_by_leg_and_repeats(tmp_path: Path) -> None:
+    # the legs switch on the vehicle's own clock (GoalRoute): switched by the ground station as it saw the
+    # vehicle's state arrive, each switch waited on the link, and a lock-step run did not repeat
+    m1, events, truth1 = _fly_route(tmp_path / "first")
+    legs = [e for e in events if e.startswith("route leg")]
+    assert legs == ["route leg 2/3: (0.5, 0.5, 1.2)", "route leg 3/3: (1.5, 0.0, 1.0)"], events
+    assert any("a route of 3 waypoints, the first (-0.5, 0.0, 1.0)" in e for e in events)
+    assert m1["reached_goal"] and m1["collisions"] == 0
+    m2, _, truth2 = _fly_route(tmp_path / "second")
+    n = min(len(truth1["trajectory"]), len(truth2["trajectory"]))
+    assert truth1["trajectory"][:n] == truth2["trajectory"][:n]
+    assert m1["time_to_goal_s"] == m2["time_to_goal_s"]

@@ -12,7 +12,7 @@ import zenoh
 from pymavlink import mavutil
 
 from mavp.flightlog import read_records
-from mavp.wire import GoalOrbit, GoalRequest, encode, key, mocap_key
+from mavp.wire import GoalOrbit, GoalRequest, GoalRoute, encode, key, mocap_key
 from onboard.model.layout import POS, VEL
 from tests.stack._stack import BASE, events, running_stack, scenario, wait_for
 
@@ -40,6 +40,9 @@ def test_the_stack_flies_refuses_bad_goals_and_input_and_yields_to_the_pilot(tmp
             # so is a moving goal whose ellipse leaves it anywhere (here at y = +-2.5 m; the room's is 1.5 m)
             reply = client.send_goal((0.5, 0.0, 1.2), orbit=GoalOrbit((0.0, 0.0), (0.5, 2.5), 1.2, 8.0))
             assert not reply.accepted and "moving goal" in reply.reason and "outside the workspace" in reply.reason
+            # and a route with a waypoint outside it, named by its number
+            reply = client.send_goal((0.5, 0.0, 1.2), route=GoalRoute(((0.5, 0.0, 1.2), (0.5, 2.5, 1.2))))
+            assert not reply.accepted and "route waypoint 2" in reply.reason and "outside the workspace" in reply.reason
             # malformed wire messages are counted and ignored
             session = client.session
             session.put(mocap_key(run.vehicle_ns, "vehicle"), b"\x00garbage")
