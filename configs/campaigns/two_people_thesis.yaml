@@ -1,8 +1,7 @@
 # Thesis VI-B.2, the thesis' own case over more seeds: walkers who notice the vehicle (keep_away_m 1.0, as the
 # thesis' people, who saw it) and the thesis' planner, both plants. configs/campaigns/two_people.yaml flies
-# every walker/planner combination on one seed. The moving goal is streamed on the wall clock, so a seed does
-# not repeat exactly (README). Session 7: min distance to S_o 0.28 / 0.30 / 0.37 / 0.06 m nominal,
-# 0.08 / 0.32 / -0.12 / 0.25 m mismatch, no collision.
+# every walker/planner combination on one seed. The moving goal moves on the onboard clock (since session 8),
+# so a seed repeats in lock-step. Results per session: README "Against the thesis' numbers".
 name: two_people_thesis
 study: VI-B.2
 description: "Two people, the thesis' case (walkers who notice the vehicle, thesis planner), 4 seeds."
