@@ -135,9 +135,10 @@ class WaypointProgram:
         return f"waypoint {self.leg % n + 1}/{n} {_fmt(self.current_m)}" + ("" if self.accepted else " (pending)")
 
 
-class RouteProgram:
-    """The waypoints as one :class:`GoalRoute` the onboard process flies itself; re-sent every ``resend_s``
-    until answered, like a point goal. Which leg it is on comes back in its state (``goal_enu_m``)."""
+class RouteProgram(PointProgram):
+    """The waypoints as one :class:`GoalRoute` the onboard process flies itself; sent like a point goal (its
+    first waypoint, re-sent every ``resend_s`` until answered). Which leg it is on comes back in its state
+    (``goal_enu_m``)."""
 
     def __init__(self, waypoints_m: tuple[Vec3, ...], tolerance_m: float = 0.2, loop: bool = False,
                  resend_s: float = 1.0) -> None:
@@ -145,23 +146,14 @@ class RouteProgram:
         self.route = GoalRoute(waypoints_m=points, tolerance_m=tolerance_m, loop=loop)
         if (why := self.route.problem()) is not None:
             raise ValueError(why)
-        self.resend_s = resend_s
-        self.period_s = 0.1
-        self.done = False
+        super().__init__(points[0], resend_s)
         self.last: Vec3 | None = None     # the onboard process's current waypoint, from its state
-        self._last_sent: float | None = None
 
     def step(self, t_s: float, state: VehicleState | None) -> GoalIntent | None:
         if state is not None and state.goal_enu_m is not None:
             self.last = state.goal_enu_m
-        if self.done or (self._last_sent is not None and t_s - self._last_sent < self.resend_s):
-            return None
-        self._last_sent = t_s
-        return GoalIntent(0, self.route.waypoints_m[0], route=self.route)
-
-    def on_reply(self, intent: GoalIntent, reply: Reply | None) -> None:
-        if reply is not None:
-            self.done = True   # accepted, or rejected with a reason: either way the operator decides
+        intent = super().step(t_s, state)
+        return None if intent is None else GoalIntent(intent.leg, intent.pos_enu_m, route=self.route)
 
     def describe(self) -> str:
         n = len(self.route.waypoints_m)
