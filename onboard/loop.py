@@ -648,7 +648,6 @@ class Onboard:
         if plan is not None:
             rec["plan"] = {"status": plan.status.name, "iterations": plan.iterations,
                            "solve_ms": plan.solve_time_s * 1e3, "max_slack": plan.max_slack,
-                           "envelope_slack": plan.envelope_slack,
                            "physical_violation": plan.physical_violation,
                            "consecutive_failures": plan.consecutive_failures, "cost": plan.cost,
                            "quad_enu_m": plan.x_traj[:, 6:9], "payload_enu_m": plan.payload_traj,

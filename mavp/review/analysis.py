@@ -289,13 +289,11 @@ def planner(data: FlightData) -> dict[str, Any]:
     sm = c.solve_ms[ran]
     st = _stats(c.solve_ms)
     slack = c.max_slack[np.isfinite(c.max_slack)]
-    env = c.envelope_slack[np.isfinite(c.envelope_slack)]
     return {"deadline_ms": deadline_ms, "summary": {
         "solves": int(ran.sum()), "solve_ms": st, "deadline_ms": deadline_ms,
         "over_deadline": int(np.sum(sm > deadline_ms)), "status_counts": dict(sorted(counts.items())),
         "failures": int(sum(counts[s] for s in FAILED_STATUSES)),
-        "max_slack": float(slack.max()) if slack.size else None,
-        "max_envelope_slack": float(env.max()) if env.size else None}}
+        "max_slack": float(slack.max()) if slack.size else None}}
 
 
 def loop(data: FlightData) -> dict[str, Any]:

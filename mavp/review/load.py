@@ -65,7 +65,6 @@ class Cycles:
     autopilot_attitude_ned_rad: np.ndarray   # (n, 3) roll, pitch, yaw; NaN when the log lacks the field
     autopilot_vel_ned_m_s: np.ndarray        # (n, 3); NaN when the log lacks the field
     cable_length_m: np.ndarray = field(default_factory=lambda: np.zeros(0))   # the estimator's; NaN if not logged
-    envelope_slack: np.ndarray = field(default_factory=lambda: np.zeros(0))   # s_e at stage N; NaN if not logged
     plan_quad_enu_m: list[np.ndarray | None] = field(default_factory=list)     # (N+1, 3) per cycle
     plan_payload_enu_m: list[np.ndarray | None] = field(default_factory=list)
 
@@ -167,8 +166,7 @@ def parse_cycles(records: list[dict[str, Any]]) -> Cycles:
     sp = np.full((n, 3), np.nan)
     x = np.full((n, NX), np.nan)
     status: list[str | None] = []
-    cols: dict[str, list[float]] = {k: [] for k in ("solve_ms", "iterations", "max_slack", "envelope_slack", "nis",
-                                                    "cable_length_m")}
+    cols: dict[str, list[float]] = {k: [] for k in ("solve_ms", "iterations", "max_slack", "nis", "cable_length_m")}
     healthy = np.zeros(n, bool)
     plan_q: list[np.ndarray | None] = []
     plan_l: list[np.ndarray | None] = []
@@ -187,7 +185,7 @@ def parse_cycles(records: list[dict[str, Any]]) -> Cycles:
         status.append(pl.get("status"))
         plan_q.append(_traj(pl.get("quad_enu_m")))
         plan_l.append(_traj(pl.get("payload_enu_m")))
-        for k in ("solve_ms", "iterations", "max_slack", "envelope_slack"):
+        for k in ("solve_ms", "iterations", "max_slack"):
             cols[k].append(_f(pl.get(k)))
 
     def col(k: str) -> np.ndarray:
@@ -201,7 +199,7 @@ def parse_cycles(records: list[dict[str, Any]]) -> Cycles:
         goal_enu_m=np.array([_vec(r.get("goal_enu_m"), 3) for r in rows], float).reshape(n, 3),
         goal_id=col("goal_id"), setpoint=sp, x=x, healthy=healthy, nis=np.array(cols["nis"]),
         plan_status=status, solve_ms=np.array(cols["solve_ms"]), iterations=np.array(cols["iterations"]),
-        max_slack=np.array(cols["max_slack"]), envelope_slack=np.array(cols["envelope_slack"]),
+        max_slack=np.array(cols["max_slack"]),
         cable_length_m=np.array(cols["cable_length_m"]),
         autopilot_attitude_ned_rad=np.array([_vec(r.get("autopilot_attitude_ned_rad"), 3) for r in rows],
                                             float).reshape(n, 3),

@@ -91,8 +91,7 @@ def render(data: FlightData, an: dict[str, Any], figures: list[tuple[str, str]])
             f"solve time [ms]: {_stats_line(pl['solve_ms'])} ({pl['solves']} solves); deadline "
             f"{fmt(pl['deadline_ms'], 1)} ms, {pl['over_deadline']} over",
             f"status counts: {pl['status_counts']}; failures (FALLBACK/NO_PLAN): {pl['failures']}; "
-            f"max slack {fmt(pl['max_slack'], 6)}; swing envelope's max slack s_e "
-            f"{fmt(pl.get('max_envelope_slack'), 6)} (ours, no planning violation)"],
+            f"max slack {fmt(pl['max_slack'], 6)}"],
         "loop.png": [
             f"cycle compute time [ms]: {_stats_line(lp['loop_ms'])}; deadline misses {lp['deadline_misses']}",
             f"wall-clock period jitter: std {fmt(lp['wall_period_jitter_ms']['std'], 3)} ms, p99 |jitter| "

@@ -4,7 +4,7 @@ linearisation when ``solver.compile``): everything the planner needs from a plan
 ``assess_function(problem)(x0, U, X_it, P, pv) -> out`` (one dense column) holds, in this order,
 
 * X (16, N+1): the rollout of U through F from x0 (the dynamically exact plan), column-major;
-* S (4, N+1): the least slacks [s_c, s_q, s_l, s_e] each stage needs (:meth:`PlannerProblem.slack_from_g`):
+* S (3, N+1): the least slacks [s_c, s_q, s_l] each stage needs (:meth:`PlannerProblem.slack_from_g`):
   column 0 for the measured state against the room without the tracking margin (the physical test,
   III-A.2), columns 1..N against the planner's bounds;
 * PL (3, N+1): the payload positions of X;
@@ -26,12 +26,12 @@ from onboard.planner.problem import NS, PlannerProblem
 
 
 def _slack_function(pr: PlannerProblem, g_lb: np.ndarray, g_ub: np.ndarray, name: str) -> ca.Function:
-    """g (n_g,) -> s (4,): the least slacks making one stage's constraint values g hold against the bounds."""
+    """g (n_g,) -> s (3,): the least slacks making one stage's constraint values g hold against the bounds."""
     g = ca.SX.sym("g", pr.ng)
     K3 = 3 * pr.K
     s_c = ca.fmax(0, -ca.mmin(g[:K3])) if pr.K else ca.SX(0)
     out = [s_c]
-    for rows in (range(K3, K3 + 6), range(K3 + 6, K3 + 12), range(K3 + 12, pr.ng)):  # quadrotor, payload, envelope
+    for rows in (range(K3, K3 + 6), range(K3 + 6, pr.ng)):  # quadrotor rows (6); payload and envelope rows
         terms = [ca.SX(0)]
         for r in rows:
             if np.isfinite(g_lb[r]):

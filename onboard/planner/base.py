@@ -16,7 +16,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Iterate:
-    """Primal trajectory X (16, N+1), U (3, N), S (NS = 4, N+1) (column 0 unused) and the method's duals:
+    """Primal trajectory X (16, N+1), U (3, N), S (3, N+1) (column 0 unused) and the method's duals:
     ``lam_g`` per stage (N, n_g_stage) and ``lam_x`` per stage (N, n_x_stage), in the method's layout."""
 
     X: np.ndarray

@@ -34,7 +34,7 @@ from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
 from onboard.planner.codegen import NumpyCall
 from onboard.planner.config import PlannerConfig, SolverMethod
 from onboard.planner.nlp import IpoptMethod
-from onboard.planner.problem import ENVELOPE_SLACK, NS, PlannerProblem, StageParameters
+from onboard.planner.problem import NS, PlannerProblem, StageParameters
 from onboard.planner.rti import RtiMethod
 from onboard.planner.types import SLACK_TOL, ObstacleEstimate, PlanResult, PlanStatus, Setpoint, Vec3
 
@@ -42,7 +42,7 @@ from onboard.planner.types import SLACK_TOL, ObstacleEstimate, PlanResult, PlanS
 @dataclass(frozen=True)
 class _Assessed:
     X: np.ndarray        # (16, N+1) rollout
-    S: np.ndarray        # (4, N+1) least slacks [s_c, s_q, s_l, s_e], column 0 for the measured state
+    S: np.ndarray        # (3, N+1) least slacks, column 0 for the measured state
     J: float             # objective with the slack term
     defect: float        # the method iterate's largest dynamics defect
     PL: np.ndarray       # (3, N+1) payload positions
@@ -81,7 +81,7 @@ class Planner:
         self._assess_np = NumpyCall(getattr(self.method, "assess_fn", None) or assess_function(self.problem))
         N = self.problem.N
         n_x, n_s = NX * (N + 1), NS * (N + 1)
-        self._assess_split = (n_x, n_x + n_s, n_x + n_s + 3 * (N + 1))  # X | S | PL (payload, 3 per stage)
+        self._assess_split = (n_x, n_x + n_s, n_x + 2 * n_s)
         self._zeros_X = np.zeros((NX, N + 1))
         self._zeros_P = np.zeros((self.problem.np, N + 1))
         self._prev: Iterate | None = None
@@ -488,22 +488,18 @@ class Planner:
         return PlanResult(
             u0=Setpoint.from_array(U[:, 0]), x_traj=_ro(a.X.T), u_traj=_ro(U.T), payload_traj=_ro(a.PL.T),
             slack_traj=_ro(a.S.T), status=status, iterations=raw.iterations,
-            solve_time_s=time.perf_counter() - t0, max_slack=float(np.max(a.S[:ENVELOPE_SLACK, 1:])),
+            solve_time_s=time.perf_counter() - t0, max_slack=float(np.max(a.S[:, 1:])),
             physical_violation=physical, consecutive_failures=self._failures, cost=a.J,
-            max_defect=a.defect, obstacles_used=sp.used, obstacles_dropped=sp.dropped, message=raw.message,
-            envelope_slack=float(np.max(a.S[ENVELOPE_SLACK, 1:])))
+            max_defect=a.defect, obstacles_used=sp.used, obstacles_dropped=sp.dropped, message=raw.message)
 
     def _refine(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, budget: float | None,
                 t0: float) -> tuple[RawOutcome, _Assessed]:
         """``solver.refine_iterations``: while the plan's rollout needs slack (a planning violation, e.g. the
-        millimetres one RTI step leaves on an active constraint, or the swing envelope's s_e), take another SQP
-        iteration from it at the
+        millimetres one RTI step leaves on an active constraint), take another SQP iteration from it at the
         same state, if the budget allows; keep the better plan (by objective, slack priced in)."""
         a = self._assess(x0, raw.iterate.U, raw.iterate.X, sp)
         iterations = raw.iterations
         for _ in range(self.config.solver.refine_iterations):
-            # the envelope's residue too: it is no planning violation, but a second iteration off it flew better
-            # (head-on N = 14, 16 runs: without, one run breached a wall by 1 cm and one never arrived)
             if float(np.max(a.S[:, 1:])) <= SLACK_TOL:
                 break
             left = None if budget is None else budget - (time.perf_counter() - t0)

@@ -32,10 +32,8 @@ Constraints for k = 1..N (x_0 is given; its slack s_0 is the *physical* violatio
     a_j d_o(p_b, S_o,j) + (1 - a_j) + s_c >= 0    quadrotor, payload, cable CPA, every slot j (eq 37)
     W_min + r <= p_q +- s_q,  p_l +- s_l <= W_max - r   (two rows per axis, eq 38-39; r the body's
                                  radius with workspace.body_margin, else 0, plus workspace.tracking_margin_m)
-    W_min + r_l <= p_q,xy -+ (e_k R(x_k) - (1 - e_k) W) +- s_e <= W_max - r_l   (ours, workspace.swing_envelope:
-                                 e_N = 1, else 0: then vacuous, W the room's extent; R the payload's free-swing
-                                 reach, :meth:`PlannerProblem._swing_reach`; s_e its own slack, priced like the
-                                 others but no planning violation: the terminal set is ours, not the thesis')
+    W_min + r_l <= p_q,xy -+ e_k R(x_k) +- s_l <= W_max - r_l   (ours, workspace.swing_envelope: e_N = 1,
+                                 else 0; R the payload's free-swing reach, :meth:`PlannerProblem._swing_reach`)
     x_min <= x_k <= x_max,  u_min <= u_k <= u_max,  s_k >= 0   (eq 35-36)
 
 a_j in {0, 1} switches a slot on or off by parameter, so the problem keeps its shape at run time.
@@ -75,8 +73,7 @@ from onboard.planner.steering import steering_direction
 from onboard.planner.types import ObstacleEstimate, Vec3
 
 FREE_STAGES = 3             # stages 1..FREE_STAGES carry no state bounds (eq 35): x_0 may already breach them
-NS = 4                      # slacks per stage: [s_c (collision), s_q (quad ws), s_l (payload ws), s_e (envelope)]
-ENVELOPE_SLACK = 3          # s_e's row: the slacks above it are the thesis' (planning violations)
+NS = 3                      # slacks per stage: [s_c (collision), s_q (quad workspace), s_l (payload ws)]
 SLOT_FIELDS = 13            # centre (3), axes S_o (3), axes S_o cable (3), axes S_e (3), active (1)
 PARKED_CENTER = np.array([100.0, 100.0, 100.0])   # where an empty slot sits (masked by a_j = 0 anyway)
 PLANAR_AXIS_M = 1.0e3       # S_e's vertical semi-axis for an obstacle spanning the room's height (planar field)
@@ -235,7 +232,7 @@ class PlannerProblem:
     @cached_property
     def path_constraints(self) -> ca.Function:
         """g(x, s, p_k, pv), bounded by [g_lb, g_ub]: collision (eq 37), workspace (eq 38-39) and swing-envelope
-        rows (ours; p_k[envelope] = 0 makes them vacuous)."""
+        rows (ours; p_k[envelope] = 0 makes them copies of the quadrotor's x, y rows)."""
         x, s = ca.SX.sym("x", NX), ca.SX.sym("s", NS)
         p, pv = ca.SX.sym("p", self.np), ca.SX.sym("pv", N_PARAMS)
         p_q, p_l = self._bodies(x, pv)
@@ -245,18 +242,10 @@ class PlannerProblem:
             p_c, _ = cable_cpa(p_q, p_l, sl["c"], sl["ax_c"])
             for b, ax in ((p_q, sl["ax_o"]), (p_l, sl["ax_o"]), (p_c, sl["ax_c"])):
                 rows.append(sl["a"] * quadric(b, sl["c"], ax) + (1 - sl["a"]) + s[0])
-        e = p[self.layout.envelope]
-        # off the last stage (e = 0) the rows stand a room's width clear of their bounds: vacuous, so a
-        # quadrotor past its own wall row is not charged a second time through them
-        reach = e * self._swing_reach(x, pv) - (1 - e) * self._room_xy
+        reach = p[self.layout.envelope] * self._swing_reach(x, pv)
         g = ca.vertcat(*rows, p_q + s[1], p_q - s[1], p_l + s[2], p_l - s[2],
-                       p_q[0:2] - reach + s[3], p_q[0:2] + reach - s[3])
+                       p_q[0:2] - reach + s[2], p_q[0:2] + reach - s[2])
         return ca.Function("mavp_planner_g", [x, s, p, pv], [g], ["x", "s", "p", "pv"], ["g"])
-
-    @property
-    def _room_xy(self) -> np.ndarray:
-        ws = self.config.workspace
-        return np.array(ws.max_enu_m[:2]) - np.array(ws.min_enu_m[:2])
 
     @staticmethod
     def _swing_reach(x: ca.SX, pv: ca.SX) -> ca.SX:
@@ -282,7 +271,7 @@ class PlannerProblem:
 
     @cached_property
     def objective(self) -> ca.Function:
-        """J(X (16, N+1), U (3, N), S (4, N+1), P (n_p, N+1), pv): the objective (eq 26), mapped."""
+        """J(X (16, N+1), U (3, N), S (3, N+1), P (n_p, N+1), pv): the objective (eq 26), mapped."""
         N = self.N
         X, U = ca.MX.sym("X", NX, N + 1), ca.MX.sym("U", NU, N)
         S, P, pv = ca.MX.sym("S", NS, N + 1), ca.MX.sym("P", self.np, N + 1), ca.MX.sym("pv", N_PARAMS)
@@ -313,19 +302,18 @@ class PlannerProblem:
 
     # --- numeric helpers -------------------------------------------------------------------------
     def slack_from_g(self, G: np.ndarray, physical: bool = False) -> np.ndarray:
-        """The least slacks [s_c, s_q, s_l, s_e] (4, n) that make constraint columns G (n_g, n) hold;
-        ``physical``: against the workspace without the tracking margin (the measured state's test, III-A.2)."""
+        """The least slacks [s_c, s_q, s_l] (3, n) that make constraint columns G (n_g, n) hold; ``physical``:
+        against the workspace without the tracking margin (the measured state's test, III-A.2)."""
         K3 = 3 * self.K
         s_c = np.maximum(0.0, -np.min(G[:K3], axis=0)) if self.K else np.zeros(G.shape[1])
         g_lb, g_ub = (self.g_lb_phys, self.g_ub_phys) if physical else (self.g_lb, self.g_ub)
         lo, hi = g_lb[K3:, None], g_ub[K3:, None]
         with np.errstate(invalid="ignore"):
             viol = np.maximum(np.nan_to_num(lo - G[K3:], neginf=0.0), np.nan_to_num(G[K3:] - hi, neginf=0.0))
-        return np.stack([s_c] + [np.maximum(0.0, viol[a:b].max(axis=0)) for a, b in ((0, 6), (6, 12), (12, 16))])
+        return np.stack([s_c, np.maximum(0.0, viol[:6].max(axis=0)), np.maximum(0.0, viol[6:].max(axis=0))])
 
     def stage0_slack(self, x0: np.ndarray, P: np.ndarray) -> np.ndarray:
-        """[s_c, s_q, s_l, s_e] the measured state needs: > 0 means a physical violation (III-A.2; s_e is 0
-        there, the envelope binds at stage N only)."""
+        """[s_c, s_q, s_l] the measured state needs: > 0 means a physical violation (III-A.2)."""
         g = np.asarray(self.path_constraints(x0, np.zeros(NS), P[:, 0], self.pv), float)
         return self.slack_from_g(g, physical=True)[:, 0]
 

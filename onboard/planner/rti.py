@@ -88,7 +88,7 @@ class RtiMethod:
             self._ptrs = {relaxed: StructuredQp.pointers(*[b[k] for k in QP_BLOCKS])
                           for relaxed, b in ((False, self._bl), (True, self._bl_relaxed))}
         nz_stage = NX + NV
-        # index maps from the QP primal vector into X (16, N+1), U (3, N), S (4, N+1)
+        # index maps from the QP primal vector into X (16, N+1), U (3, N), S (3, N+1)
         self.n_y = NV + (N - 1) * nz_stage + NX
         offs = np.array([0] + [NV + (k - 1) * nz_stage for k in range(1, N + 1)])
         self._ix = np.stack([offs[k] + np.arange(NX) for k in range(1, N + 1)], axis=1)   # (16, N)

@@ -87,8 +87,7 @@ class PlanStatus(IntEnum):
 @dataclass(frozen=True)
 class PlanResult:
     """One solve's outcome. Arrays: x_traj (N+1, 16), u_traj (N, 3), payload_traj (N+1, 3) ENU [m],
-    slack_traj (N+1, 4) = [s_c, s_q, s_l, s_e] per stage (stage 0 from the measured state; s_e the swing
-    envelope's, ours, nonzero at stage N only)."""
+    slack_traj (N+1, 3) = [s_c, s_q, s_l] per stage (stage 0 from the measured state)."""
 
     u0: Setpoint
     x_traj: np.ndarray
@@ -98,7 +97,7 @@ class PlanResult:
     status: PlanStatus
     iterations: int
     solve_time_s: float
-    max_slack: float             # > tol: a planning violation (thesis III-A.2): s_c, s_q, s_l only
+    max_slack: float             # > tol: a planning violation (thesis III-A.2)
     physical_violation: bool     # the measured state x0 breaches a constraint (slack s_0 > tol)
     consecutive_failures: int    # FALLBACK/NO_PLAN results in a row, for the safety logic
     cost: float                  # objective J (eq 26) of the returned plan
@@ -106,7 +105,6 @@ class PlanResult:
     obstacles_used: tuple[str, ...] = ()
     obstacles_dropped: tuple[str, ...] = ()   # in range but beyond the slot count (nearest kept)
     message: str = ""
-    envelope_slack: float = 0.0  # s_e at stage N [m]: how far the plan's last state misses the swing envelope
 
     @property
     def planning_violation(self) -> bool:

@@ -8,7 +8,6 @@ from onboard.model import hover_state, step
 from onboard.planner import Planner
 from onboard.planner.base import Iterate
 from onboard.planner.config import PlannerConfig
-from onboard.planner.problem import NS
 
 from .conftest import person
 
@@ -66,7 +65,7 @@ def test_a_row_the_screened_step_breaks_is_put_back(small_config, vehicle) -> No
         pr = planner.problem
         P = pr.parameters(x0, np.array([6.0, 0.0, 1.1]), x0[6:9], []).P
         U = np.zeros((3, pr.N))
-        guess = Iterate(X=planner._assess(x0, U, None, None).X, U=U, S=np.zeros((NS, pr.N + 1)))
+        guess = Iterate(X=planner._assess(x0, U, None, None).X, U=U, S=np.zeros((3, pr.N + 1)))
         out[screen] = planner.method.solve(x0, P, guess, None)
         assert out[screen].ok
         first, used, present = planner.method.last_qp_rows  # type: ignore[attr-defined]
@@ -76,14 +75,12 @@ def test_a_row_the_screened_step_breaks_is_put_back(small_config, vehicle) -> No
     assert np.max(out[0.05].iterate.X[6]) <= 2.95 + 1e-6
 
 
-def _fly_head_on(planner: Planner, steps: int, envelope: bool = False) -> np.ndarray:
-    """Each plan's largest slack of the thesis' constraints (envelope: of the swing envelope's)."""
+def _fly_head_on(planner: Planner, steps: int) -> np.ndarray:
     x = hover_state((-2.0, 0.0, 1.1), swing_rad=(0.1, 0.05))
     px, slack = 1.5, []
     for _ in range(steps):
         res = planner.solve(x, (2.0, 0.0, 1.1), [person("p", px, 0.05, vx=-0.5)])
-        slack.append(res.envelope_slack if envelope else res.max_slack)
-        assert res.envelope_slack == float(np.max(res.slack_traj[1:, 3]))
+        slack.append(res.max_slack)
         for _ in range(4):
             x = step(x, res.u0.as_array(), planner.config.dt_s / 4, "rk4", planner.vehicle)
         px -= 0.5 * planner.config.dt_s
@@ -98,14 +95,10 @@ def test_a_refining_iteration_removes_the_slack_one_real_time_iteration_leaves(s
     assert np.sum(rti > 1e-4) >= 3          # one Gauss-Newton step leaves millimetres on the payload's bound
     assert np.sum(refined > 1e-4) < np.sum(rti > 1e-4)
     assert refined.max() < 0.1 * rti.max()
-    # the swing envelope's rows (sqrt and sin of the swing) are more curved: one iteration leaves millimetres of
-    # linearisation residue on them (converged IPOPT needs none on this flight). That residue is s_e, its own
-    # slack, priced in the objective but no planning violation: it does not count in max_slack, where the
-    # thesis' constraints keep under a millimetre (measured 0.5 mm against the envelope's 7 mm)
+    # the swing envelope's rows (sqrt and sin of the swing) are more curved: one refining iteration does not
+    # remove their linearisation residue (converged IPOPT needs no slack on this flight), it stays millimetres
     enveloped = _fly_head_on(Planner(_with(close, refine_iterations=1), vehicle), 50)
-    residue = _fly_head_on(Planner(_with(close, refine_iterations=1), vehicle), 50, envelope=True)
-    assert 1e-4 < residue.max() < 0.01
-    assert enveloped.max() < 1e-3 and enveloped.max() < 0.25 * residue.max()
+    assert 1e-4 < enveloped.max() < 0.01
 
 
 def _climb_to_the_ceiling(cfg: PlannerConfig, vehicle) -> float:

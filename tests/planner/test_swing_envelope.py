@@ -72,23 +72,3 @@ def test_the_plans_last_state_leaves_the_payload_room_to_swing_inside_the_wall(s
 
     assert worst_terminal_reach(False) > bound + 0.05
     assert worst_terminal_reach(True) <= bound + 5e-3
-
-
-def test_off_the_last_stage_the_envelope_rows_are_vacuous_and_at_it_they_have_their_own_slack(small_config,
-                                                                                            vehicle) -> None:
-    """A quadrotor 2 cm past its wall row (y = 1.47 against 1.45), its payload swung into the room: before,
-    the envelope rows repeated the quadrotor's x, y rows at stages 1..N-1 and charged that breach twice (to
-    the payload's slack); now it costs s_q alone there, and at stage N the envelope adds s_e >= 2 cm."""
-    pr = PlannerProblem(small_config, vehicle)
-    for theta in (5.0, -5.0):   # the payload swung 6.7 cm into the room
-        x = hover_state((0.0, 1.47, 1.2), swing_rad=np.radians((theta, 0.0)))
-        if float(np.asarray(pr.payload(x, pr.pv)).ravel()[1]) < 1.45:
-            break
-    P = pr.parameters(x, np.array([0.0, 1.0, 1.2]), x[6:9], []).P
-    G = np.stack([np.asarray(pr.path_constraints(x, np.zeros(4), P[:, k], pr.pv), float).ravel()
-                  for k in (1, pr.N)], axis=1)
-    _, s_q, s_l, s_e = pr.slack_from_g(G)
-    np.testing.assert_allclose(s_q, [0.02, 0.02], atol=1e-9)
-    assert s_l[0] == 0.0 and s_e[0] == 0.0                       # stage 1: the breach counts once
-    reach_y = _reach(pr, x)[1]
-    assert reach_y > 0.06 and s_e[1] == pytest.approx(0.02 + reach_y, abs=1e-9)

@@ -69,15 +69,13 @@ def test_time_to_goal_from_the_truth_agrees_with_the_sim_metrics(report: Path, s
     assert summary["goal"]["time_to_goal_s"] == pytest.approx(metrics["time_to_goal_s"], abs=0.15)
 
 
-def test_the_cable_length_and_the_envelope_slack_are_reviewed_from_the_log(report: Path, sim_dir: Path) -> None:
+def test_the_cable_length_is_reviewed_from_the_log(report: Path, sim_dir: Path) -> None:
     cycles = [r.data for r in read_records(sim_dir / "onboard.mcap", {"/onboard/cycle"}) if r.data]
     lengths = [c["estimate"]["cable_length_m"] for c in cycles if c.get("estimate")]
     s = json.loads((report / "summary.json").read_text())
     assert s["nis"]["cable_length_m"] == {"first_m": lengths[0], "last_m": lengths[-1]}
     # the simulator's cable is the configured one here (no mismatch): measured, it stays that to noise
     assert lengths[0] == pytest.approx(0.77) and lengths[-1] == pytest.approx(0.77, abs=1e-3)
-    env = [c["plan"]["envelope_slack"] for c in cycles if c.get("plan")]
-    assert s["planner"]["max_envelope_slack"] == max(env)
     assert "cable length used: 0.7700 m at the start" in (report / "report.md").read_text()
 
 
