@@ -8,7 +8,7 @@ linearisation when ``solver.compile``): everything the planner needs from a plan
   column 0 for the measured state against the room without the tracking margin (the physical test,
   III-A.2), columns 1..N against the planner's bounds;
 * PL (3, N+1): the payload positions of X;
-* J: the objective with the slack term, J0 + w_slack sum_{k>=1} 1ᵀ s_k;
+* J: the objective with the slack term, J0 + sum_{k>=1} w_slack (s_c + f_w (s_q + s_l))_k;
 * defect: the largest |x_{k+1} - F(x_k, u_k)| of a method's (lifted) iterate X_it.
 
 It is :attr:`PlannerProblem.assess` with the slacks and the objective finished in C instead of numpy (the
@@ -52,7 +52,7 @@ def assess_function(pr: PlannerProblem) -> ca.Function:
     s_phys = _slack_function(pr, pr.g_lb_phys, pr.g_ub_phys, "mavp_planner_slack0")(G[:, 0])
     s_plan = _slack_function(pr, pr.g_lb, pr.g_ub, "mavp_planner_slack").map(N)(G[:, 1:])
     S = ca.horzcat(s_phys, s_plan)
-    J = pr.objective(X, U, ca.MX.zeros(NS, N + 1), P, pv) + P[pr.layout.w_slack, 0] * ca.sum1(ca.sum2(s_plan))
+    J = pr.objective(X, U, ca.MX.zeros(NS, N + 1), P, pv) + ca.dot(pr.slack_price(P[:, 0]), ca.sum2(s_plan))
     defect = ca.mmax(ca.fabs(Xi[:, 1:] - pr.dynamics.map(N)(Xi[:, :N], U, P[:, :N], pv)))
     PL = pr.payload.map(N + 1)(X, pv)
     out = ca.vertcat(ca.vec(X), ca.vec(S), ca.vec(PL), J, defect)

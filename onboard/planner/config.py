@@ -29,6 +29,10 @@ class Weights(StrictModel):
     swing: float = Field(default=0.001, ge=0, description="w_swing, eq 33")
     steering: float = Field(default=0.05, ge=0, description="w_steer, eq 31 (used only if steering on)")
     slack: float = Field(default=1.0e4, gt=0, description="w_slack, linear (exact) penalty on slacks")
+    wall_slack: float = Field(
+        default=10.0, ge=1, description="ours: the workspace slacks (s_q, s_l: walls, floor, ceiling) cost this "
+        "many times w_slack. Walls are physical, a person's buffer beta_o is not: a plan that cannot keep both "
+        "then gives up buffer first instead of pricing the two alike. 1: the thesis (one price)")
     wall_field: float = Field(
         default=0.0, ge=0, description="ours: a potential field like eq 29 on the walls: quadrotor and payload "
         "closer than workspace.wall_field_m to a side wall pay w ((distance - margin) / margin)^2 per stage, "
@@ -69,7 +73,7 @@ class Workspace(StrictModel):
         default=0.4, gt=0, description="ours: reach of the wall field (weights.wall_field) from the side walls "
         "(x and y; the floor and ceiling have none: the payload hangs 0.77 m below) [m]")
     tracking_margin_m: float = Field(
-        default=0.05, ge=0, description="plans keep the bodies this much further inside: the potential field "
+        default=0.10, ge=0, description="plans keep the bodies this much further inside: the potential field "
         "pushes a plan onto a wall or the ceiling, and a plan riding a bound leaves no room for the plant's "
         "tracking error. The physical violation (measured state, III-A.2) is judged without it")
     swing_envelope: bool = Field(

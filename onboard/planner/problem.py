@@ -6,7 +6,10 @@ both use the functions built here, so the two solvers see one problem.
 Stages k = 0..N with x_0 the measured state. The objective (eq 26, 40-41) is a sum of squared
 residuals plus a linear (exact) slack penalty::
 
-    J = sum_{k<N} |r_s(x_k, u_k)|^2 + |r_t(x_N)|^2 + w_slack sum_{k=1..N} 1^T s_k
+    J = sum_{k<N} |r_s(x_k, u_k)|^2 + |r_t(x_N)|^2 + w_slack sum_{k=1..N} (s_c + f_w (s_q + s_l))_k
+
+(f_w = weights.wall_slack, ours: walls, floor and ceiling are physical, a person's buffer beta_o is not, so a
+plan that cannot keep both gives up buffer first; 1 is the thesis' single price.)
 
     r_s = [ sqrt(w_in) u                                         eq 32
             sqrt(w_swing) [theta_l, phi_l]                       eq 33
@@ -99,7 +102,8 @@ class ParamLayout:
     disturbance = slice(13, 16)   # external force on the quadrotor, ENU [N] (the estimator's; 0: none)
     w_wall = 16
     envelope = 17          # 1: the stage's swing-envelope rows bind (workspace.swing_envelope, stage N), 0: not
-    obstacles_start = 18
+    wall_slack = 18        # the workspace slacks' price as a multiple of w_slack (weights.wall_slack; 1: the thesis)
+    obstacles_start = 19
 
     def __init__(self, slots: int) -> None:
         self.slots = slots
@@ -269,6 +273,11 @@ class PlannerProblem:
         x, pv = ca.SX.sym("x", NX), ca.SX.sym("pv", N_PARAMS)
         return ca.Function("mavp_planner_pl", [x, pv], [self._bodies(x, pv)[1]])
 
+    def slack_price(self, p: ca.SX | ca.MX) -> ca.SX | ca.MX:
+        """The linear price (NS,) of [s_c, s_q, s_l] in a stage's parameters p: w_slack [1, f_w, f_w]."""
+        L = self.layout
+        return p[L.w_slack] * ca.vertcat(1.0, p[L.wall_slack], p[L.wall_slack])
+
     @cached_property
     def objective(self) -> ca.Function:
         """J(X (16, N+1), U (3, N), S (3, N+1), P (n_p, N+1), pv): the objective (eq 26), mapped."""
@@ -277,8 +286,7 @@ class PlannerProblem:
         S, P, pv = ca.MX.sym("S", NS, N + 1), ca.MX.sym("P", self.np, N + 1), ca.MX.sym("pv", N_PARAMS)
         rs = self.stage_residual.map(N)(X[:, :N], U, P[:, :N], pv)
         rt = self.terminal_residual(X[:, N], P[:, N], pv)
-        w_slack = P[self.layout.w_slack, 0]
-        J = ca.sumsqr(rs) + ca.sumsqr(rt) + w_slack * ca.sum1(ca.sum2(S[:, 1:]))
+        J = ca.sumsqr(rs) + ca.sumsqr(rt) + ca.dot(self.slack_price(P[:, 0]), ca.sum2(S[:, 1:]))
         return ca.Function("mavp_planner_J", [X, U, S, P, pv], [J], ["X", "U", "S", "P", "pv"], ["J"])
 
     @cached_property
@@ -384,6 +392,7 @@ class PlannerProblem:
         P[L.nav_scale] = 1.0 / max(float(np.linalg.norm(goal - start)), cfg.nav_min_distance_m) ** 2
         P[L.w_nav], P[L.w_in], P[L.w_pf] = w["navigation"], w["inputs"], w["potential_field"]
         P[L.w_swing], P[L.w_slack], P[L.w_nav_stage] = w["swing"], w["slack"], w["navigation_stage"]
+        P[L.wall_slack] = w["wall_slack"]
         if disturbance_n is not None:
             d = np.asarray(disturbance_n, float).ravel()
             if d.size != 3 or not np.all(np.isfinite(d)):

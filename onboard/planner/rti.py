@@ -4,7 +4,7 @@ Around the (shifted) iterate (x̄, ū) every stage is linearised (Diehl's RTI, t
 
 * cost: |r(x̄ + dx, ū + du)|^2 ~ |r̄ + J d|^2, so the QP Hessian is the Gauss-Newton 2 JᵀJ (positive
   semi-definite by construction; the residual form of :mod:`onboard.planner.problem` makes this possible)
-  and the gradient 2 Jᵀr̄; the slack penalty w_slack 1ᵀs is linear;
+  and the gradient 2 Jᵀr̄; the slack penalty (w_slack [1, f_w, f_w])ᵀs is linear;
 * dynamics: dx_{k+1} = A_k dx_k + B_k du_k + (F(x̄_k, ū_k) - x̄_{k+1});
 * path constraints of stage k+1 are *folded* into stage k through the dynamics,
   g(F(x_k, u_k), s_{k+1}) ~ ḡ + G_x (A_k dx_k + B_k du_k) + G_s s_{k+1}, with s_{k+1} a control of stage
@@ -115,7 +115,7 @@ class RtiMethod:
         Gs = ca.substitute(Gs, s, ca.SX.zeros(NS))
         Hxu = 2 * ca.mtimes(Jr.T, Jr) + reg * ca.SX.eye(NX + NU)
         H = ca.diagcat(Hxu, reg * ca.SX.eye(NS))
-        q = ca.vertcat(2 * ca.mtimes(Jr.T, r), p[pr.layout.w_slack] * ca.SX.ones(NS))
+        q = ca.vertcat(2 * ca.mtimes(Jr.T, r), pr.slack_price(p))
         dyn_rows = ca.horzcat(A, B, ca.SX(NX, NS))
         g_rows = ca.horzcat(ca.mtimes(Gx, A), ca.mtimes(Gx, B), Gs)
         stage = ca.Function(

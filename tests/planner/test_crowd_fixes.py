@@ -97,8 +97,10 @@ def test_inside_a_persons_collision_set_the_way_out_is_sideways_only_when_planar
     ellipsoid's constraint gradient also points up (above the person's centre) or down (below it), so the
     slackened plan climbs or sinks; the cylinder's only points away, so both plans have the same height
     profile (only the dodge's own coupling remains)."""
-    dz = _height_profiles(_with(small_config, "obstacles", planar_collision=planar), vehicle, person_x=0.5,
-                          heights=(1.9, 0.9), solves=5, pushed_m=0.1)
+    # 5 cm tracking margin: hovering low, the payload hangs 0.13 m above the floor, and the default 10 cm margin's
+    # floor row would shape that plan too
+    cfg = _with(_with(small_config, "obstacles", planar_collision=planar), "workspace", tracking_margin_m=0.05)
+    dz = _height_profiles(cfg, vehicle, person_x=0.5, heights=(1.9, 0.9), solves=5, pushed_m=0.1)
     if planar:
         np.testing.assert_allclose(dz[1.9], dz[0.9], atol=1e-3)
     else:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from onboard.model import hover_state, step
+from onboard.model.layout import VEL
 from onboard.planner import Planner
 from onboard.planner.base import Iterate
 from onboard.planner.config import PlannerConfig
@@ -56,9 +57,10 @@ def test_row_screening_takes_the_full_qps_step(small_config, vehicle) -> None:
 
 
 def test_a_row_the_screened_step_breaks_is_put_back(small_config, vehicle) -> None:
-    # 0.45 m from the wall at x = 2.95 (3 m less the tracking margin), goal beyond it: with a 5 cm screen the wall
-    # row is left out, the cold-start step crosses it, and the check puts it back: the full QP's step
-    x0 = hover_state((2.5, 0.0, 1.1))
+    # 0.4 m from the plan's bound at x = 2.9 (3 m less the tracking margin), goal beyond it: with a 5 cm screen
+    # the wall row is left out, the cold-start step crosses it, and the check puts it back: the full QP's step
+    bound = small_config.workspace.max_enu_m[0] - small_config.workspace.tracking_margin_m
+    x0 = hover_state((bound - 0.4, 0.0, 1.1))
     out = {}
     for screen in (0.05, None):
         planner = Planner(_with(small_config, qp_mode="robust", qp_tolerance=1e-9, qp_row_screen=screen), vehicle)
@@ -72,7 +74,7 @@ def test_a_row_the_screened_step_breaks_is_put_back(small_config, vehicle) -> No
         if screen is not None:
             assert first < used < present  # screened out, then put back
     np.testing.assert_allclose(out[0.05].iterate.U, out[None].iterate.U, atol=1e-5)
-    assert np.max(out[0.05].iterate.X[6]) <= 2.95 + 1e-6
+    assert np.max(out[0.05].iterate.X[6]) <= bound + 1e-6
 
 
 def _fly_head_on(planner: Planner, steps: int) -> np.ndarray:
@@ -88,7 +90,10 @@ def _fly_head_on(planner: Planner, steps: int) -> np.ndarray:
 
 
 def test_a_refining_iteration_removes_the_slack_one_real_time_iteration_leaves(small_config, vehicle) -> None:
-    close = small_config.replace(refuge={"enabled": False})  # the refuge would keep it far off: no slack to remove
+    # the refuge would keep it far off: no slack to remove; the scene was measured with 5 cm tracking margin (at
+    # the default 10 cm the narrower room leaves the envelope's residue at 1.07 cm, 15 plans, against 0.78 cm, 12)
+    close = small_config.replace(refuge={"enabled": False},
+                                 workspace={**small_config.workspace.model_dump(), "tracking_margin_m": 0.05})
     thesis = close.replace(workspace={**close.workspace.model_dump(), "swing_envelope": False})
     rti = _fly_head_on(Planner(_with(thesis, refine_iterations=0), vehicle), 50)
     refined = _fly_head_on(Planner(_with(thesis, refine_iterations=1), vehicle), 50)
@@ -124,3 +129,26 @@ def test_the_workspace_margins_keep_a_plan_pressed_against_the_ceiling_below_it(
     assert abs(z_max(False, 0.0) - ceiling) < 0.01      # the thesis' bound on the centre: it rides the ceiling
     assert z_max(False, 0.05) <= ceiling - 0.05 + 2e-3   # the tracking margin leaves 5 cm for tracking error
     assert z_max(True, 0.0) + vehicle.quad_radius_m <= ceiling + 2e-3   # the body margin: the body stays in
+
+
+def _squeezed_between_a_person_and_the_wall(cfg: PlannerConfig, vehicle, wall_slack: float) -> np.ndarray:
+    """Summed slacks [s_c, s_q, s_l] of the plan of a vehicle at 2 m/s along the wall y = -1.5, 0.6 m short of
+    a person who stands 1 m off the wall: it can neither stop (0.77 m at 15 deg tilt) nor pass on either side
+    within both the person's S_o and the payload's wall bound, so the plan must give up one of them."""
+    c = cfg.replace(refuge={"enabled": False},
+                    weights={**cfg.weights.model_dump(), "wall_slack": wall_slack})
+    planner = Planner(c, vehicle)
+    x = hover_state((0.0, -1.2, 1.1))
+    x[VEL] = (2.0, 0.0, 0.0)
+    for _ in range(3):
+        res = planner.solve(x, (2.5, -1.2, 1.1), [person("p", 0.6, -1.0)])
+    assert res.status.fresh
+    return np.asarray(res.slack_traj)[1:].sum(axis=0)
+
+
+def test_a_plan_that_cannot_keep_both_gives_up_the_persons_buffer_before_the_wall(small_config, vehicle) -> None:
+    one_price = _squeezed_between_a_person_and_the_wall(small_config, vehicle, 1.0)     # the thesis
+    wall_dear = _squeezed_between_a_person_and_the_wall(small_config, vehicle, 10.0)
+    assert one_price[2] > 5e-3                    # priced alike, the plan swings the payload 1 cm past its bound
+    assert wall_dear[1] < 1e-6 and wall_dear[2] < 1e-6   # walls dear: none past a wall bound ...
+    assert wall_dear[0] > one_price[0]                   # ... and a little deeper into the person's buffer
