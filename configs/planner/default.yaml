@@ -10,8 +10,9 @@ weights:                    # Table III
   swing: 0.001              # w_swing (eq 33); 1.0 is the "minimal swing" baseline of Table IV
   steering: 0.05            # w_steer (eq 31), used only when steering.enabled
   slack: 1.0e4              # Table III (Table 10-1 says 1e5; SEED-NOTES erratum 6)
-  wall_slack: 10.0          # ours: the workspace slacks cost 10 w_slack (walls are physical, beta_o is a buffer);
-                            # 1: the thesis' single price
+  wall_slack: 1.0           # the thesis' single price; ours: > 1 makes the workspace slacks dearer (walls are
+                            # physical, beta_o a buffer). At 10, 8 movers on the mismatched plant (4 seeds): 3 of 4
+                            # runs touched a mover against 1 of 4, so it stays 1
   wall_field: 0.0           # ours: side-wall field while a person is about, e.g. 0.5 in a crowd (soak); 0 = off
   navigation_stage: 0.0     # eq 28 as a stage cost too: off in the thesis' NMPC (pre-generated baseline uses it)
 limits:
@@ -31,7 +32,7 @@ workspace:                  # Section IV-B: 6.0 x 3.0 x 2.6 m, origin at the flo
                             # plan onto a bound, and riding it left no room for tracking error (crossing
                             # scenario: a workspace breach at the 2.6 m ceiling at 0; session 11: at 0.05, two
                             # head-on runs on the mismatched plant swung 0.7 and 2.8 cm past a side wall while
-                            # passing the person along it, none at 0.10). Physical violations: without it
+                            # passing the person along it, none of 8 at 0.10). Physical violations: without it
   swing_envelope: true      # ours: the plan's last state keeps the payload's free-swing reach inside the side walls
                             # (a terminal set); head-on N = 14, 4 seeds x steering off/on x both plants: 6 of 16 runs
                             # breached without it, 1 with it. false: the thesis

@@ -30,9 +30,10 @@ class Weights(StrictModel):
     steering: float = Field(default=0.05, ge=0, description="w_steer, eq 31 (used only if steering on)")
     slack: float = Field(default=1.0e4, gt=0, description="w_slack, linear (exact) penalty on slacks")
     wall_slack: float = Field(
-        default=10.0, ge=1, description="ours: the workspace slacks (s_q, s_l: walls, floor, ceiling) cost this "
-        "many times w_slack. Walls are physical, a person's buffer beta_o is not: a plan that cannot keep both "
-        "then gives up buffer first instead of pricing the two alike. 1: the thesis (one price)")
+        default=1.0, ge=1, description="the workspace slacks (s_q, s_l: walls, floor, ceiling) cost this many "
+        "times w_slack. 1: the thesis (one price). Ours, > 1: walls are physical, a person's buffer beta_o is "
+        "not, so a plan that cannot keep both gives up buffer first. Measured at 10: among 8 movers on the "
+        "mismatched plant, given-up buffer became contact (3 of 4 runs touched a mover, 1 of 4 at 1)")
     wall_field: float = Field(
         default=0.0, ge=0, description="ours: a potential field like eq 29 on the walls: quadrotor and payload "
         "closer than workspace.wall_field_m to a side wall pay w ((distance - margin) / margin)^2 per stage, "

@@ -59,10 +59,7 @@ def test_a_converged_plan_satisfies_the_dynamics_and_every_constraint(small_conf
 
 @pytest.mark.parametrize("planar", [False, True])
 def test_gauss_newton_sqp_and_ipopt_agree_on_cost_and_first_input(small_config, vehicle, planar: bool) -> None:
-    # the thesis' single slack price: at f_w = 10 the two solvers' stopping points along the planar field's flat
-    # valley differ by 2.0e-3 in an input-model state (cost to 8e-7; at f_w = 1: 0.57e-3, cost to 1.4e-7)
-    cfg = small_config.replace(obstacles={**small_config.obstacles.model_dump(), "planar_field": planar},
-                               weights={**small_config.weights.model_dump(), "wall_slack": 1.0})
+    cfg = small_config.replace(obstacles={**small_config.obstacles.model_dump(), "planar_field": planar})
     a = Planner(_converged(cfg, "ipopt"), vehicle).solve(X0, GOAL, [PERSON])
     b = Planner(_converged(cfg, "rti"), vehicle).solve(X0, GOAL, [PERSON])
     assert a.status is PlanStatus.CONVERGED and b.status is PlanStatus.CONVERGED
