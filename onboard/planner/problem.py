@@ -8,8 +8,9 @@ residuals plus a linear (exact) slack penalty::
 
     J = sum_{k<N} |r_s(x_k, u_k)|^2 + |r_t(x_N)|^2 + w_slack sum_{k=1..N} (s_c + f_w (s_q + s_l))_k
 
-(f_w = weights.wall_slack, ours: walls, floor and ceiling are physical, a person's buffer beta_o is not, so a
-plan that cannot keep both gives up buffer first; 1 is the thesis' single price.)
+(f_w = weights.wall_slack; the default 1 is the thesis' single price. Ours, > 1: walls, floor and ceiling are
+physical, a person's buffer beta_o is not, so a plan that cannot keep both gives up buffer first; at 10, among
+8 movers on the mismatched plant, that buffer became contact.)
 
     r_s = [ sqrt(w_in) u                                         eq 32
             sqrt(w_swing) [theta_l, phi_l]                       eq 33
