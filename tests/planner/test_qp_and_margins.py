@@ -149,6 +149,6 @@ def _squeezed_between_a_person_and_the_wall(cfg: PlannerConfig, vehicle, wall_sl
 def test_a_plan_that_cannot_keep_both_gives_up_the_persons_buffer_before_the_wall(small_config, vehicle) -> None:
     one_price = _squeezed_between_a_person_and_the_wall(small_config, vehicle, 1.0)     # the thesis
     wall_dear = _squeezed_between_a_person_and_the_wall(small_config, vehicle, 10.0)
-    assert one_price[2] > 5e-3                    # priced alike, the plan swings the payload 1 cm past its bound
+    assert one_price[2] > 5e-3                    # priced alike, the plan needs 8.5 mm of payload wall slack (summed)
     assert wall_dear[1] < 1e-6 and wall_dear[2] < 1e-6   # walls dear: none past a wall bound ...
     assert wall_dear[0] > one_price[0]                   # ... and a little deeper into the person's buffer
