@@ -168,6 +168,11 @@ class Refuge(StrictModel):
     enough_m: float = Field(default=0.4, gt=0, description="clearance beyond this counts no more: of the "
                             "refuges that keep it, the nearest the goal (not the farthest corner) [m]")
     switch_gain_m: float = Field(default=0.1, ge=0, description="a new refuge must score this much better [m]")
+    field_scale: float = Field(
+        default=0.1, ge=0, le=1, description="w_pf x this while a refuge is flown (the collision constraints "
+        "unchanged). The field pushes away from the person, which in a corner is into the walls: at 1 the "
+        "plan for a refuge past a person walking into the corner turned back every few periods and the "
+        "vehicle stayed cornered (10.9 cm out of the room, in contact); at 0.1 it left, 0.52 m clear. 1: off")
 
 
 class Deadlock(StrictModel):

@@ -189,6 +189,9 @@ class Planner:
             self._refuge = None
             ahead_note = self._detour_ahead(x0, goal, obstacles) if self._detour is None else ""
             goal, start = self._nav_goal(x0, goal, start, obstacles)
+        if refuged is not None and self.config.refuge.field_scale < 1.0:  # the field held it in the corner
+            w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
+            weights = {**(weights or {}), "potential_field": w_pf * self.config.refuge.field_scale}
         if self._detour is not None:  # through a chosen gap: the field's basin is what held the plan back
             w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
             weights = {**(weights or {}), "potential_field": w_pf * self.config.deadlock.detour_field_scale,
