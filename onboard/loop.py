@@ -651,7 +651,8 @@ class Onboard:
                            "physical_violation": plan.physical_violation,
                            "consecutive_failures": plan.consecutive_failures, "cost": plan.cost,
                            "quad_enu_m": plan.x_traj[:, 6:9], "payload_enu_m": plan.payload_traj,
-                           "obstacles_used": list(plan.obstacles_used)}
+                           "obstacles_used": list(plan.obstacles_used),
+                           "message": plan.message}  # the method's note, and a refuge or detour taken
         self.log.record("/onboard/cycle", rec)
         self.scene(now, est, plan, self._obstacles(now) if now is not None else [], self.goal,
                    self._last_vehicle_pose)

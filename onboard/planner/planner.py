@@ -501,7 +501,7 @@ class Planner:
         millimetres one RTI step leaves on an active constraint), take another SQP iteration from it at the
         same state, if the budget allows; keep the better plan (by objective, slack priced in)."""
         a = self._assess(x0, raw.iterate.U, raw.iterate.X, sp)
-        iterations = raw.iterations
+        iterations, note = raw.iterations, raw.message  # the first solve's note: a refuge or detour taken
         for _ in range(self.config.solver.refine_iterations):
             if float(np.max(a.S[:, 1:])) <= SLACK_TOL:
                 break
@@ -518,7 +518,7 @@ class Planner:
             raw, a = more, b
         if iterations != raw.iterations:
             raw = RawOutcome(iterate=raw.iterate, ok=raw.ok, converged=raw.converged, out_of_time=raw.out_of_time,
-                             iterations=iterations, message=f"{raw.message}, refined")
+                             iterations=iterations, message=f"{note}, refined")
         return raw, a
 
     def _damp(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, a: _Assessed,

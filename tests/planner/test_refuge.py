@@ -91,31 +91,34 @@ def test_a_workspace_too_narrow_for_the_wall_margin_still_gives_a_refuge_and_a_p
     assert score > 0.3 and float(np.linalg.norm((moved - free) / 0.46)) > 1.0 + 0.3  # clear of the pillar
 
 
-def _cornered(cfg: PlannerConfig, vehicle, periods: int = 100) -> tuple[float, float]:
+def _cornered(cfg: PlannerConfig, vehicle, periods: int = 100) -> tuple[float, float, list[str]]:
     """Hover near the north-east corner while a person walks diagonally into it from 2.3 m away at 0.6 m/s
     (reflected at the walls, as the planner predicts), closed loop on the one model: (how far the quadrotor
-    left the room [m], its least horizontal distance to the person's S_o (beta_o 0.2) [m])."""
+    left the room [m], its least horizontal distance to the person's S_o (beta_o 0.2) [m], the plans' notes)."""
     pl = Planner(cfg, vehicle, progress=False)
     x = model.hover_state((2.88, 1.38, 1.0))
     c, v = np.array([1.2, -0.1]), np.array([0.42, 0.42])
     a_o = np.sqrt(3) / 2 * 0.5 + 0.2
-    out, closest = 0.0, np.inf
+    out, closest, notes = 0.0, np.inf, []
     for _ in range(periods):
         r = pl.solve(x, (2.5, 1.0, 1.0), [person("w", c[0], c[1], v[0], v[1])])
+        notes.append(r.message)
         x = model.step(x, r.u0.as_array(), cfg.dt_s)
         c = c + v * cfg.dt_s
         v = np.where(np.abs(c) > [2.75, 1.25], -v, v)  # the footprint meets a wall: back
         out = max(out, float(np.max(np.abs(x[6:8]) - [3.0, 1.5])))
         closest = min(closest, float(np.linalg.norm(x[6:8] - c)) - a_o)
-    return out, closest
+    return out, closest, notes
 
 
 def test_a_cornered_vehicle_leaves_for_the_refuge_once_the_persons_field_is_scaled_down(vehicle) -> None:
     from onboard.planner.config import load_planner_config
     cfg = _with_refuge(load_planner_config())
-    out, closest = _cornered(cfg, vehicle)
+    out, closest, notes = _cornered(cfg, vehicle)
     assert out <= 0.0 and closest > 0.3  # it left the corner before the person came: clear, inside the room
+    # the flight log's plan notes name the refuge, also on cycles whose plan took a refining iteration
+    assert any("refined" in n and "refuge (2.40, -0.85)" in n for n in notes)
     # the refuge with the field at full weight: the plan for the refuge past the person kept turning back,
     # the vehicle stayed cornered and was pushed out of the room into the person's S_o
-    out_1, closest_1 = _cornered(cfg.replace(refuge={**cfg.refuge.model_dump(), "field_scale": 1.0}), vehicle)
+    out_1, closest_1, _ = _cornered(cfg.replace(refuge={**cfg.refuge.model_dump(), "field_scale": 1.0}), vehicle)
     assert out_1 > 0.05 and closest_1 < 0.0

@@ -96,6 +96,7 @@ def test_a_lost_person_track_coasts_without_collision(tmp_path: Path) -> None:
     # the planner kept the person while the track coasted
     assert all("person1" in c["plan"]["obstacles_used"] for c in cycles
                if c.get("plan") and 2.5 <= (c["t_s"] or 0) <= 3.0)
+    assert all(isinstance(c["plan"]["message"], str) and c["plan"]["message"] for c in cycles if c.get("plan"))
 
 
 def test_a_nan_mocap_frame_is_refused_and_counted(tmp_path: Path) -> None:
