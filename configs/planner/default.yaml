@@ -59,7 +59,7 @@ steering:
   range_m: 3.5
   speed_eps_m_s: 0.1        # smoothing of the velocity heading at v = 0 (ours)
 refuge:                     # ours: when a person walks at the vehicle, steer for the roomiest reachable spot
-  enabled: false            # (onboard/planner/refuge.py); off: the thesis (true: see README)
+  enabled: true             # (onboard/planner/refuge.py); false: the thesis (README)
   lookahead_s: 3.0          # people predicted this far ahead [s] (the NMPC sees 0.9 s)
   threat_m: 0.5             # a person whose predicted S_o comes this near the vehicle held still is a threat [m]
   min_speed_m_s: 0.2        # slower people are no threat

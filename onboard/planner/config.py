@@ -154,10 +154,10 @@ class Steering(StrictModel):
 
 
 class Refuge(StrictModel):
-    """Ours, off by default: steer for the roomiest reachable spot when a person walks at the vehicle
-    (:mod:`onboard.planner.refuge`); off flies the thesis."""
+    """Ours, on by default (session 13): steer for the roomiest reachable spot when a person walks at the
+    vehicle (:mod:`onboard.planner.refuge`); off flies the thesis."""
 
-    enabled: bool = False
+    enabled: bool = True
     lookahead_s: float = Field(default=3.0, gt=0, description="how far ahead people are predicted [s]")
     threat_m: float = Field(default=0.5, ge=0, description="a person whose predicted S_o comes this near the "
                             "vehicle held still (horizontally) is a threat [m]")
