@@ -190,12 +190,10 @@ class Planner:
             ahead_note = self._detour_ahead(x0, goal, obstacles) if self._detour is None else ""
             goal, start = self._nav_goal(x0, goal, start, obstacles)
         if refuged is not None and self.config.refuge.field_scale < 1.0:  # the field held it in the corner
-            w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
-            weights = {**(weights or {}), "potential_field": w_pf * self.config.refuge.field_scale}
+            weights = self._field_scaled(weights, self.config.refuge.field_scale)
         if self._detour is not None:  # through a chosen gap: the field's basin is what held the plan back
-            w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
-            weights = {**(weights or {}), "potential_field": w_pf * self.config.deadlock.detour_field_scale,
-                       "navigation_stage": self.config.deadlock.detour_stage_weight}
+            weights = self._field_scaled(weights, self.config.deadlock.detour_field_scale,
+                                         navigation_stage=self.config.deadlock.detour_stage_weight)
         try:
             sp = pr.parameters(x0, goal, start, obstacles, weights, disturbance_n)
         except ValueError as exc:
@@ -494,6 +492,11 @@ class Planner:
             solve_time_s=time.perf_counter() - t0, max_slack=float(np.max(a.S[:, 1:])),
             physical_violation=physical, consecutive_failures=self._failures, cost=a.J,
             max_defect=a.defect, obstacles_used=sp.used, obstacles_dropped=sp.dropped, message=raw.message)
+
+    def _field_scaled(self, weights: dict[str, float] | None, scale: float, **more: float) -> dict[str, float]:
+        """The weight overrides with w_pf (theirs, else the config's) times ``scale``, and ``more`` set."""
+        w_pf = (weights or {}).get("potential_field", self.config.weights.potential_field)
+        return {**(weights or {}), "potential_field": w_pf * scale, **more}
 
     def _refine(self, x0: np.ndarray, sp: StageParameters, raw: RawOutcome, budget: float | None,
                 t0: float) -> tuple[RawOutcome, _Assessed]:
