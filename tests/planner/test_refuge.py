@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from onboard import model
-from onboard.planner.config import PlannerConfig
+from onboard.model.geometry import ellipsoid_axes_from_cuboid
+from onboard.planner.config import PlannerConfig, load_planner_config
 from onboard.planner.planner import Planner
 from onboard.planner.refuge import best_refuge, threats
 
-from .conftest import person
+from .conftest import PERSON_SIZE_M, person
 
 LO, HI = np.array([-2.6, -1.1]), np.array([2.6, 1.1])  # the default workspace less the 0.4 m wall margin
 AB = np.array([0.78, 0.78])  # a person's S_o, horizontal semi-axes (beta_o 0.35)
@@ -98,7 +99,7 @@ def _cornered(cfg: PlannerConfig, vehicle, periods: int = 100) -> tuple[float, f
     pl = Planner(cfg, vehicle, progress=False)
     x = model.hover_state((2.88, 1.38, 1.0))
     c, v = np.array([1.2, -0.1]), np.array([0.42, 0.42])
-    a_o = np.sqrt(3) / 2 * 0.5 + 0.2
+    a_o = float(ellipsoid_axes_from_cuboid(PERSON_SIZE_M, 0.2)[0])  # S_o's horizontal semi-axis
     out, closest, notes = 0.0, np.inf, []
     for _ in range(periods):
         r = pl.solve(x, (2.5, 1.0, 1.0), [person("w", c[0], c[1], v[0], v[1])])
@@ -112,7 +113,6 @@ def _cornered(cfg: PlannerConfig, vehicle, periods: int = 100) -> tuple[float, f
 
 
 def test_a_cornered_vehicle_leaves_for_the_refuge_once_the_persons_field_is_scaled_down(vehicle) -> None:
-    from onboard.planner.config import load_planner_config
     cfg = _with_refuge(load_planner_config())
     out, closest, notes = _cornered(cfg, vehicle)
     assert out <= 0.0 and closest > 0.3  # it left the corner before the person came: clear, inside the room
