@@ -173,6 +173,10 @@ class Refuge(StrictModel):
         "unchanged). The field pushes away from the person, which in a corner is into the walls: at 1 the "
         "plan for a refuge past a person walking into the corner turned back every few periods and the "
         "vehicle stayed cornered (10.9 cm out of the room, in contact); at 0.1 it left, 0.52 m clear. 1: off")
+    field_scale_wall_m: float | None = Field(
+        default=0.6, ge=0, description="the field is scaled only while the quadrotor is within this distance "
+        "(horizontal) of a side wall, where its push away from the person goes into the wall; in the open the "
+        "field keeps its weight and with it the margin to people [m]. None: scaled wherever a refuge is flown")
 
 
 class Deadlock(StrictModel):

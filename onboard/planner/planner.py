@@ -189,8 +189,8 @@ class Planner:
             self._refuge = None
             ahead_note = self._detour_ahead(x0, goal, obstacles) if self._detour is None else ""
             goal, start = self._nav_goal(x0, goal, start, obstacles)
-        if refuged is not None and self.config.refuge.field_scale < 1.0:  # the field held it in the corner
-            weights = self._field_scaled(weights, self.config.refuge.field_scale)
+        if refuged is not None and self.config.refuge.field_scale < 1.0 and self._near_wall(x0):
+            weights = self._field_scaled(weights, self.config.refuge.field_scale)  # it held it in the corner
         if self._detour is not None:  # through a chosen gap: the field's basin is what held the plan back
             weights = self._field_scaled(weights, self.config.deadlock.detour_field_scale,
                                          navigation_stage=self.config.deadlock.detour_stage_weight)
@@ -492,6 +492,15 @@ class Planner:
             solve_time_s=time.perf_counter() - t0, max_slack=float(np.max(a.S[:, 1:])),
             physical_violation=physical, consecutive_failures=self._failures, cost=a.J,
             max_defect=a.defect, obstacles_used=sp.used, obstacles_dropped=sp.dropped, message=raw.message)
+
+    def _near_wall(self, x0: np.ndarray) -> bool:
+        """The quadrotor within ``refuge.field_scale_wall_m`` (horizontal) of a side wall (always, if None)."""
+        reach = self.config.refuge.field_scale_wall_m
+        if reach is None:
+            return True
+        ws, p = self.config.workspace, x0[POS][:2]
+        return bool(min(np.min(p - np.asarray(ws.min_enu_m[:2], float)),
+                        np.min(np.asarray(ws.max_enu_m[:2], float) - p)) < reach)
 
     def _field_scaled(self, weights: dict[str, float] | None, scale: float, **more: float) -> dict[str, float]:
         """The weight overrides with w_pf (theirs, else the config's) times ``scale``, and ``more`` set."""

@@ -1,4 +1,4 @@
-"""A refuge from people walking at the vehicle (ours, ``refuge`` in the planner config; off by default).
+"""A refuge from people walking at the vehicle (ours, ``refuge`` in the planner config; on by default).
 
 The NMPC sees 0.9 s ahead (N = 18). A person walking at 1 m/s who will reach a hovering vehicle in 1.5 s is
 beyond that, and when the plan does react, it dodges to the locally best side, which in a small room can
@@ -17,7 +17,8 @@ assistive steering (eq 30), which also picks a direction for the optimiser to fo
   smallest horizontal distance to every person's predicted footprint over the look-ahead, counted up to
   ``enough_m`` only (ties, to 5 cm: nearer the goal). Without the cap the farthest corner always won, and a
   corner is where the next person traps the vehicle. The planner steers for it instead of the goal (the
-  collision constraints and the field unchanged) until no threat is left; it changes refuge only for one
+  collision constraints unchanged; near a side wall the people's field weighted ``field_scale``, see
+  :class:`onboard.planner.config.Refuge`) until no threat is left; it changes refuge only for one
   ``switch_gain_m`` better.
 
 Clearances are horizontal, to each obstacle's S_o (the planner's own collision set, people with

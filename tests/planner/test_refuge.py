@@ -122,3 +122,26 @@ def test_a_cornered_vehicle_leaves_for_the_refuge_once_the_persons_field_is_scal
     # the vehicle stayed cornered and was pushed out of the room into the person's S_o
     out_1, closest_1, _ = _cornered(cfg.replace(refuge={**cfg.refuge.model_dump(), "field_scale": 1.0}), vehicle)
     assert out_1 > 0.05 and closest_1 < 0.0
+
+
+def test_the_field_is_scaled_only_near_a_side_wall(vehicle) -> None:
+    cfg = _with_refuge(load_planner_config())
+    assert cfg.refuge.field_scale_wall_m == 0.6 and cfg.refuge.field_scale == 0.1
+
+    def first_plan(x0: tuple[float, float, float], walker, **refuge_kw: object) -> tuple[str, np.ndarray]:
+        r = Planner(_with_refuge(cfg, **refuge_kw), vehicle, progress=False).solve(
+            model.hover_state(x0), x0, [walker])
+        return r.message, r.x_traj
+
+    # in the open (1.5 m from every side wall): a refuge, and the plan is the one with the field at full weight
+    open_x0, at_it = (0.0, 0.0, 1.2), person("w", -2.0, 0.0, vx=1.0)
+    note, plan = first_plan(open_x0, at_it)
+    assert "refuge" in note
+    assert np.array_equal(plan, first_plan(open_x0, at_it, field_scale=1.0)[1])
+    assert not np.allclose(plan, first_plan(open_x0, at_it, field_scale_wall_m=None)[1], atol=1e-6)
+    # 0.12 m from two walls, a person walking into the corner 1.25 m away: the plan of the field scaled everywhere
+    corner_x0, diagonal = (2.88, 1.38, 1.0), person("w", 1.9, 0.6, vx=0.42, vy=0.42)
+    note, plan = first_plan(corner_x0, diagonal)
+    assert "refuge" in note
+    assert np.array_equal(plan, first_plan(corner_x0, diagonal, field_scale_wall_m=None)[1])
+    assert not np.allclose(plan, first_plan(corner_x0, diagonal, field_scale=1.0)[1], atol=1e-6)
