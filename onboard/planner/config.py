@@ -174,9 +174,12 @@ class Refuge(StrictModel):
         "plan for a refuge past a person walking into the corner turned back every few periods and the "
         "vehicle stayed cornered (10.9 cm out of the room, in contact); at 0.1 it left, 0.52 m clear. 1: off")
     field_scale_wall_m: float | None = Field(
-        default=0.6, ge=0, description="the field is scaled only while the quadrotor is within this distance "
-        "(horizontal) of a side wall, where its push away from the person goes into the wall; in the open the "
-        "field keeps its weight and with it the margin to people [m]. None: scaled wherever a refuge is flown")
+        default=None, gt=0, description="if set, the field is scaled only while the quadrotor is within this "
+        "distance (horizontal) of a side wall, where its push away from the person goes into the wall, and keeps "
+        "its weight in the open [m]. Measured at 0.6 (sessions 14-15): two people (thesis VI-B.2, 4 seeds) kept "
+        "0.43 m from S_o at worst instead of -0.03 m, but the field's full weight in the open pushed the vehicle "
+        "to the walls: 1 cm workspace exits among 2-8 movers and in the head-on swap (none with None) and 2 of "
+        "16 8-mover runs in contact (1 with None). None (default): scaled wherever a refuge is flown")
 
 
 class Deadlock(StrictModel):

@@ -494,7 +494,7 @@ class Planner:
             max_defect=a.defect, obstacles_used=sp.used, obstacles_dropped=sp.dropped, message=raw.message)
 
     def _near_wall(self, x0: np.ndarray) -> bool:
-        """The quadrotor within ``refuge.field_scale_wall_m`` (horizontal) of a side wall (always, if None)."""
+        """The quadrotor within ``refuge.field_scale_wall_m`` of a side wall (always if None, the default)."""
         reach = self.config.refuge.field_scale_wall_m
         if reach is None:
             return True

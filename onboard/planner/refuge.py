@@ -17,7 +17,7 @@ assistive steering (eq 30), which also picks a direction for the optimiser to fo
   smallest horizontal distance to every person's predicted footprint over the look-ahead, counted up to
   ``enough_m`` only (ties, to 5 cm: nearer the goal). Without the cap the farthest corner always won, and a
   corner is where the next person traps the vehicle. The planner steers for it instead of the goal (the
-  collision constraints unchanged; near a side wall the people's field weighted ``field_scale``, see
+  collision constraints unchanged; the people's field weighted ``field_scale``, optionally near a wall only, see
   :class:`onboard.planner.config.Refuge`) until no threat is left; it changes refuge only for one
   ``switch_gain_m`` better.
 

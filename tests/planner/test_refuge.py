@@ -124,9 +124,10 @@ def test_a_cornered_vehicle_leaves_for_the_refuge_once_the_persons_field_is_scal
     assert out_1 > 0.05 and closest_1 < 0.0
 
 
-def test_the_field_is_scaled_only_near_a_side_wall(vehicle) -> None:
-    cfg = _with_refuge(load_planner_config())
-    assert cfg.refuge.field_scale_wall_m == 0.6 and cfg.refuge.field_scale == 0.1
+def test_with_field_scale_wall_m_the_field_is_scaled_only_near_a_side_wall(vehicle) -> None:
+    default = load_planner_config().refuge
+    assert default.field_scale_wall_m is None and default.field_scale == 0.1  # the default: scaled everywhere
+    cfg = _with_refuge(load_planner_config(), field_scale_wall_m=0.6)
 
     def first_plan(x0: tuple[float, float, float], walker, **refuge_kw: object) -> tuple[str, np.ndarray]:
         r = Planner(_with_refuge(cfg, **refuge_kw), vehicle, progress=False).solve(
