@@ -9,7 +9,9 @@ waypoints reached and passes flown (a waypoint goal), the least metric clearance
 cable to the true cuboids, and how far either body left the workspace. Measured (session 5, default planner):
 simple 2.40 s, slalom 5.25 s, window 6 of 6 passes. With ``{"obstacles": {"static_expanded_buffer_m": null}}``
 (beta_e 1.0 for structure too): 3.00 s, 10.90 s, 0 passes; adding ``"deadlock": {"detour_reach_m": 0.2}`` (the
-old detour end): slalom 9.30 s. Default planner with only ``detour_reach_m: 0.2``: slalom 6.1 s.
+old detour end): slalom 9.30 s. Default planner with only ``detour_reach_m: 0.2``: slalom 6.1 s. Session 16
+(the plant is stepped at the planner's dt_s, as the stack's loop runs): simple 2.40 s, slalom 5.30 s, window 6 of 6
+passes (+13.8 cm), the high bar 6 of 6 (+20.3 cm) with the swing-up and 0 with ``{"swing_up": {"enabled": false}}``.
 """
 
 from __future__ import annotations
@@ -28,8 +30,6 @@ from onboard.planner.types import ObstacleEstimate
 from sim_bridge.clearance import point_box_signed_distance, segment_box_signed_distance
 from sim_bridge.plant import Plant
 
-PERIOD_S = 0.05
-
 
 def fly(name: str, changes: dict) -> str:
     sc = load_scenario(name)
@@ -37,6 +37,7 @@ def fly(name: str, changes: dict) -> str:
     ws = {"min_enu_m": sc.workspace.min_m, "max_enu_m": sc.workspace.max_m}
     cfg = load_planner_config().replace(**{**sc.planner, "workspace": ws}).replace(**changes)
     planner = Planner(cfg, veh, progress=False)
+    period = cfg.dt_s
     obs = [ObstacleEstimate(o.name, np.array(o.position_m), np.zeros(3), np.array(o.size_m), "static")
            for o in sc.obstacles]
     g = sc.goal
@@ -51,8 +52,8 @@ def fly(name: str, changes: dict) -> str:
     t, i, worst, out, passes, last_x, d_goal = 0.0, 0, np.inf, 0.0, 0, plant.pos_enu_m[0], []
     while t < sc.duration_s and i < len(wps):
         plan = planner.solve(plant.x, wps[i], obs)
-        plant.step(plan.u0.as_array(), PERIOD_S)
-        t += PERIOD_S
+        plant.step(plan.u0.as_array(), period)
+        t += period
         pq, pl = plant.pos_enu_m, plant.payload_pos_enu_m
         out = max(out, float(np.max(np.r_[lo - pq, pq - hi, lo - pl, pl - hi])))
         for o in obs:
@@ -72,7 +73,7 @@ def fly(name: str, changes: dict) -> str:
     if len(wps) == 1:
         above = np.flatnonzero(np.array(d_goal) >= 0.2)
         done = bool(d_goal) and d_goal[-1] < 0.2
-        res = f"time to goal {(above[-1] + 1) * PERIOD_S if len(above) else 0.0:.2f} s" if done else "goal not reached"
+        res = f"time to goal {(above[-1] + 1) * period if len(above) else 0.0:.2f} s" if done else "goal not reached"
     else:
         res = f"waypoints {i}/{len(wps)}, passes {passes}"
     return f"{name} {json.dumps(changes)}: {res}, least clearance {worst * 100:+.1f} cm, outside {out * 100:.0f} cm"

@@ -224,6 +224,18 @@ class Deadlock(StrictModel):
         "this from that line, take the biased guess at once (0: off)")
 
 
+class SwingUp(StrictModel):
+    """Ours, on by default: pump the payload's swing sideways while short of static structure that the hanging
+    load cannot clear but a swung one can (the high bar, VI-A; :mod:`onboard.planner.swing_up`). Off: a local
+    plan stops in front of such a bar (the thesis' "deadlock")."""
+
+    enabled: bool = True
+    range_m: float = Field(default=1.5, gt=0, description="the obstacle's centre is at most this far ahead "
+                           "along the line to the goal [m]")
+    offset_m: float = Field(default=0.5, gt=0, description="the goal's sideways offset against the payload's "
+                            "sideways swing rate [m]")
+
+
 class SolverMethod(StrEnum):
     RTI = "rti"        # Gauss-Newton real-time iteration, structured QP (HPIPM)
     IPOPT = "ipopt"    # fully converged interior point on the multiple-shooting NLP (the reference)
@@ -291,6 +303,7 @@ class PlannerConfig(StrictModel):
     steering: Steering = Steering()
     deadlock: Deadlock = Deadlock()
     refuge: Refuge = Refuge()
+    swing_up: SwingUp = SwingUp()
     solver: Solver = Solver()
 
     def replace(self, **changes: object) -> PlannerConfig:

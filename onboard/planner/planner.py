@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from onboard.model.geometry import ellipsoid_axes_from_cuboid
-from onboard.model.layout import NU, NX, POS, VEL
+from onboard.model.layout import IDX, NU, NX, POS, VEL
 from onboard.model.params import CABLE_LENGTH_INDEX, VehicleParams
-from onboard.planner import refuge, stall
+from onboard.planner import refuge, stall, swing_up
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
 from onboard.planner.codegen import NumpyCall
@@ -189,6 +189,9 @@ class Planner:
             self._refuge = None
             ahead_note = self._detour_ahead(x0, goal, obstacles) if self._detour is None else ""
             goal, start = self._nav_goal(x0, goal, start, obstacles)
+            if self._detour is None and self.config.swing_up.enabled:
+                goal, swing_note = self._swing_up_goal(x0, goal, obstacles)
+                ahead_note += swing_note
         if refuged is not None and self.config.refuge.field_scale < 1.0 and self._near_wall(x0):
             weights = self._field_scaled(weights, self.config.refuge.field_scale)  # it held it in the corner
         if self._detour is not None:  # through a chosen gap: the field's basin is what held the plan back
@@ -370,6 +373,28 @@ class Planner:
             return goal, start
         self._detour = (point, began, cycles_left - 1, for_goal, blocker)
         return point, began
+
+    def _swing_up_goal(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate]
+                       ) -> tuple[np.ndarray, str]:
+        """(target, note): the goal offset sideways to pump the payload's swing while short of structure only a
+        swung load clears (:mod:`onboard.planner.swing_up`), else (goal, "")."""
+        su = self.config.swing_up
+        over = [(o, ax) for o in obstacles if self._static(o) and np.isfinite((ax := self._collision_axes(o))[2])]
+        if not over:
+            return goal, ""
+        p = x0[POS]
+        length = self.cable_length_m
+        i = swing_up.blocker_over(p, goal, length, [o.center_enu_m for o, _ in over], [a for _, a in over],
+                                  su.range_m)
+        if i is None:
+            return goal, ""
+        e = goal[:2] - p[:2]
+        e = e / max(float(np.linalg.norm(e)), 1e-9)
+        rate = swing_up.lateral_rate(float(x0[IDX["theta_l_rad"]]), float(x0[IDX["phi_l_rad"]]),
+                                     float(x0[IDX["theta_l_dot_rad_s"]]), float(x0[IDX["phi_l_dot_rad_s"]]),
+                                     length, np.array([-e[1], e[0]]))
+        target = swing_up.pump_goal(goal, p, rate, su.offset_m)
+        return target, f", swing-up over {over[i][0].name}"
 
     def _refuge_goal(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate]
                      ) -> tuple[np.ndarray, np.ndarray, str] | None:

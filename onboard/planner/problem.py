@@ -331,12 +331,17 @@ class PlannerProblem:
         return float(max(0.0, np.max(self.x_lb - x), np.max(x - self.x_ub)))
 
     def blocks_height(self, center_z_m: float, semi_axis_z_m: float) -> bool:
-        """Whether an obstacle's S_o spans the room's height for the whole system: passing over needs the
-        payload (a cable length l below the quadrotor) above its top, so top >= z_max - l forbids it;
-        passing under needs the quadrotor below its bottom, forbidden by bottom <= z_min + l."""
+        """Whether an obstacle's S_o spans the room's height for the whole system. Passing over needs the
+        payload above its top: with the cable swung to the planner's own swing limit A
+        (``limits.swing_angle_max_deg``) the payload hangs l cos(A) below the quadrotor, so
+        top >= z_max - l cos(A) forbids it. A swung load is how the thesis' agile pass goes over a high bar
+        (VI-A); at rest (l below) a 0.95 m bar under a 1.8 m ceiling would count as a wall, and its cylinder
+        (``obstacles.planar_collision``) made the pass impossible by construction. Passing under needs the
+        quadrotor below its bottom, forbidden by bottom <= z_min + l."""
         z_lo, z_hi = self.config.workspace.min_enu_m[2], self.config.workspace.max_enu_m[2]
         l_c = self.vehicle.cable_length_m
-        return center_z_m + semi_axis_z_m >= z_hi - l_c and center_z_m - semi_axis_z_m <= z_lo + l_c
+        hang = l_c * float(np.cos(np.radians(self.config.limits.swing_angle_max_deg)))
+        return center_z_m + semi_axis_z_m >= z_hi - hang and center_z_m - semi_axis_z_m <= z_lo + l_c
 
     def predict(self, ob: ObstacleEstimate, t: np.ndarray) -> np.ndarray:
         """Predicted centres (3, len(t)): constant velocity (III-C.5); with ``obstacles.reflect_at_walls``
