@@ -1,6 +1,8 @@
 # Thesis V-B (Table IV): the simple and the slalom task with the NMPC (N = 18) and the minimal-swing
 # baseline (N = 18, w_swing = 1), 4 runs each, both plants. The pre-generated baseline (N = 200, offline,
 # then tracked by a time-varying LQR along the plan) is flown in-process by mavp.eval.pregen on the same plant.
+# The thesis' "p_start" of eq 28 reads two ways: where the flight began (ours, the NMPC's) or the horizon's
+# first state; the minimal-swing baseline is flown both ways (with the first it circles the goal).
 name: table4
 study: V-B
 description: "Table IV: NMPC vs pre-generated vs minimal swing, simple and slalom task."
@@ -8,8 +10,8 @@ scenario: simple_task
 seeds: 4
 axes:
   - {name: task, path: scenario, values: [simple_task, slalom_task]}
-  - name: method
-    values: [nmpc, minimal_swing]
-    sets: [{}, {planner.weights.swing: 1.0}]
+  - name: method                  # minimal_swing_horizon: the same with eq 28's p_start read as the plan's
+    values: [nmpc, minimal_swing, minimal_swing_horizon]   # first state (planner nav_scale_from: horizon)
+    sets: [{}, {planner.weights.swing: 1.0}, {planner.weights.swing: 1.0, planner.nav_scale_from: horizon}]
 overrides: {duration_s: 30}
 variants: [nominal, mismatch]

@@ -2,6 +2,8 @@
 # Schema: onboard/planner/config.py (PlannerConfig); unknown keys are refused with the legal ones listed.
 horizon: 18                 # N stages (article V-A1 chose 18)
 dt_s: 0.05                  # stage length = control period [s] (Section V)
+nav_scale_from: start       # p_start of eq 28's normaliser: where the flight for this goal began; horizon: the
+                            # plan's first state each period (with w_swing = 1 only that one settles on the goal)
 nav_min_distance_m: 0.5     # floor of |p_goal - p_start| in eq 28's normaliser (ours: start = goal is legal)
 weights:                    # Table III
   navigation: 1.0           # w_nav, terminal only (eq 28)

@@ -102,11 +102,15 @@ def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
     for task in ("simple_task", "slalom_task"):
         for variant in ("nominal", "mismatch"):
             by = {r["method"]: r for r in rows if r["task"] == task and r["variant"] == variant}
-            if {"nmpc", "pregenerated", "minimal_swing"} <= set(by):
-                p, n, m = by["pregenerated"]["ttg"], by["nmpc"]["ttg"], by["minimal_swing"]["ttg"]
-                ordered = p is not None and n is not None and m is not None and bool(p < n < m)
-                vs.append(Verdict(f"baselines reproduced, {task} ({variant}): pre-generated < NMPC < minimal swing",
-                                  f"{fmt(p)} / {fmt(n)} / {fmt(m)} s", ordered))
+            swings = [(k, label) for k, label in (("minimal_swing", "minimal swing"),
+                                                  ("minimal_swing_horizon", "minimal swing, p_start = x_0"))
+                      if k in by]
+            if {"nmpc", "pregenerated"} <= set(by) and swings:
+                for key, label in swings:
+                    p, n, m = by["pregenerated"]["ttg"], by["nmpc"]["ttg"], by[key]["ttg"]
+                    ordered = p is not None and n is not None and m is not None and bool(p < n < m)
+                    vs.append(Verdict(f"baselines reproduced, {task} ({variant}): pre-generated < NMPC < {label}",
+                                      f"{fmt(p)} / {fmt(n)} / {fmt(m)} s", ordered))
             elif "nmpc" in by:
                 vs.append(Verdict(f"baselines reproduced, {task} ({variant})", "pre-generated not run", None))
     table = markdown_table(rows, (("task", "task"), ("method", "method"), ("variant", "plant"), ("runs", "runs"),

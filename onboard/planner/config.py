@@ -294,6 +294,12 @@ class PlannerConfig(StrictModel):
 
     horizon: int = Field(default=18, ge=2, le=400, description="N stages (article V-A1 chose 18)")
     dt_s: float = Field(default=0.05, gt=0, description="stage length, also the control period")
+    nav_scale_from: Literal["start", "horizon"] = Field(
+        default="start", description="p_start of eq 28's normaliser |p_goal - p_start|^2: 'start', the position "
+        "where the flight for this goal began (ours, how the NMPC meets Table IV); 'horizon', the plan's own "
+        "first state each period, the other reading of 'the start position': the terminal pull is then relative "
+        "to the distance left and does not fade near the goal. With w_swing = 1 (Table IV's minimal-swing "
+        "baseline) only 'horizon' settles on the goal; with 'start' the plan circles it")
     nav_min_distance_m: float = Field(
         default=0.5, gt=0, description="floor of |p_goal - p_start| in eq 28's normaliser (start = goal)")
     weights: Weights = Weights()

@@ -395,7 +395,8 @@ class PlannerProblem:
         start = np.asarray(start_enu_m, float)
         P = np.zeros((self.np, N + 1))
         P[L.goal] = goal[:, None]
-        P[L.nav_scale] = 1.0 / max(float(np.linalg.norm(goal - start)), cfg.nav_min_distance_m) ** 2
+        origin = p_q if cfg.nav_scale_from == "horizon" else start
+        P[L.nav_scale] = 1.0 / max(float(np.linalg.norm(goal - origin)), cfg.nav_min_distance_m) ** 2
         P[L.w_nav], P[L.w_in], P[L.w_pf] = w["navigation"], w["inputs"], w["potential_field"]
         P[L.w_swing], P[L.w_slack], P[L.w_nav_stage] = w["swing"], w["slack"], w["navigation_stage"]
         P[L.wall_slack] = w["wall_slack"]

@@ -94,6 +94,28 @@ def test_table4_report_puts_the_thesis_time_beside_ours_and_checks_the_ordering(
         (tmp_path / "report.md").read_text()
 
 
+def test_table4_report_checks_the_ordering_for_each_reading_of_eq28(tmp_path: Path) -> None:
+    camp = load_model(Campaign, {"name": "t4", "study": "V-B", "scenario": "simple_task", "seeds": 1, "axes": [
+        {"name": "task", "path": "scenario", "values": ["simple_task"]},
+        {"name": "method", "values": ["nmpc", "minimal_swing", "minimal_swing_horizon"],
+         "sets": [{}, {"planner.weights.swing": 1.0},
+                  {"planner.weights.swing": 1.0, "planner.nav_scale_from": "horizon"}]}]})
+    for method, ttg in (("nmpc", 2.5), ("minimal_swing", None), ("minimal_swing_horizon", 5.2)):
+        _write_run(tmp_path, f"task=simple_task,method={method}", {"task": "simple_task", "method": method},
+                   "nominal", 0, ttg)
+    _write_run(tmp_path, "task=simple_task,method=pregenerated", {"task": "simple_task", "method": "pregenerated"},
+               "nominal", 0, 2.2, extra={"offline_s": 3.0})
+    write_campaign_report(camp, tmp_path)
+    verdicts = {v["target"]: v for v in json.loads((tmp_path / "summary.json").read_text())["verdicts"]}
+    literal = verdicts["baselines reproduced, simple_task (nominal): pre-generated < NMPC < minimal swing"]
+    horizon = verdicts["baselines reproduced, simple_task (nominal): pre-generated < NMPC < minimal swing, "
+                       "p_start = x_0"]
+    assert literal["met"] is False            # it never held the goal
+    assert horizon["met"] is True and horizon["ours"] == "2.20 / 2.50 / 5.20 s"
+    assert "| simple_task | minimal_swing_horizon | nominal | 1 | 1 | 0 |" in (tmp_path / "report.md").read_text()
+    assert "7.10 |" in (tmp_path / "report.md").read_text().split("minimal_swing_horizon")[1].splitlines()[0]
+
+
 def test_agile_report_counts_missing_passes_as_failures(tmp_path: Path) -> None:
     camp = load_model(Campaign, {"name": "a", "study": "VI-A", "scenario": "agile_bar", "seeds": 1,
                                  "axes": [{"name": "task", "path": "scenario", "values": ["agile_bar"]}]})

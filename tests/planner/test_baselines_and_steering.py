@@ -146,3 +146,35 @@ def test_a_warm_start_of_the_wrong_shape_is_refused(small_config, vehicle) -> No
         planner.seed_trajectory(np.zeros((N, 16)), np.zeros((N, 3)))
     with pytest.raises(PlannerInputError, match="warm start"):
         planner.seed_trajectory(np.full((N + 1, 16), np.nan), np.zeros((N, 3)))
+
+
+def test_eq28s_normaliser_reads_p_start_as_the_flights_start_or_the_horizons(small_config, vehicle) -> None:
+    x = hover_state((0.5, 0.0, 1.1))
+    goal, start = (1.5, 0.0, 1.1), (-1.5, 0.0, 1.1)
+    pr = Planner(small_config, vehicle).problem
+    assert pr.parameters(x, goal, start, []).P[pr.layout.nav_scale, 0] == pytest.approx(1 / 3.0**2)
+    hz = Planner(small_config.replace(nav_scale_from="horizon"), vehicle).problem
+    assert hz.parameters(x, goal, start, []).P[hz.layout.nav_scale, 0] == pytest.approx(1 / 1.0**2)
+
+
+def test_the_minimal_swing_baseline_settles_only_with_p_start_at_the_horizon(small_config, vehicle) -> None:
+    """Table IV's simple task (configs/scenarios/simple_task.yaml). w_swing = 1 makes every acceleration dear:
+    with eq 28 normalised by the flight's 3 m, the terminal pull near the goal is too weak to brake after the
+    turn round the pole, and the plan circles the goal; normalised by the distance left it settles (Table IV's
+    minimal-swing row, configs/campaigns/table4.yaml)."""
+    pole = ObstacleEstimate("pole", np.array([0.0, 0.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static")
+    goal = (1.5, 0.0, 1.0)
+
+    def fly(cfg):
+        planner, x = Planner(cfg, vehicle), hover_state((-1.5, 0.0, 1.0))
+        t, pos = [], []
+        for k in range(400):  # 20 s
+            x = step(x, planner.solve(x, goal, [pole]).u0.as_array(), cfg.dt_s, "rk4", vehicle)
+            t.append((k + 1) * cfg.dt_s)
+            pos.append(x[6:9].copy())
+        return time_to_goal(t, np.array(pos), goal)
+    literal = fly(minimal_swing_config(small_config))
+    horizon = fly(minimal_swing_config(small_config.replace(nav_scale_from="horizon")))
+    nmpc = fly(small_config)
+    assert literal == float("inf")
+    assert nmpc < horizon < 10.0
