@@ -8,7 +8,9 @@ numbers" cites it::
 ``--buffer`` is beta_o of the bar (``obstacles.static_buffer_m``); the potential field is off so that only
 feasibility is asked. Prints IPOPT's status, the largest slack (0: a collision-free pass) and the path.
 Measured (session 5, 80 stages = 4 s from x = -2.0 m): buffer 0.10 and 0.12 m pass with no slack; 0.14 m
-and 0.16 m need slack (0.70, 0.69: no collision-free pass found).
+and 0.16 m need slack (0.70, 0.69: no collision-free pass found). Session 16, after the bar stopped counting as a
+wall (``PlannerProblem.blocks_height``): buffer 0.2 m passes with no slack, the payload swung up to 0.5 m to the
+side of the quadrotor.
 """
 
 from __future__ import annotations

@@ -92,7 +92,7 @@ deadlock:                   # ours: break a symmetric stall (an obstacle exactly
   detour_ahead_m: 1.5       # detour at once through a gate (one side closed) whose S_o the line to the goal enters this close
   detour_ahead_veer_m: 0.05 # ... unless the last plan already veers this far to the gap's side
 swing_up:                   # ours: pump the payload's swing sideways while short of structure only a swung load
-  enabled: true             # clears (the high bar): from a hover a local plan sees no lift in a swing and stops
+  enabled: true             # clears (the high bar): at N = 18 a plan from a hover does not find the swing, stops
   range_m: 1.5              # the obstacle's centre at most this far ahead along the line to the goal
   offset_m: 0.5             # the goal's sideways offset, against the payload's sideways swing rate
 solver:

@@ -3,8 +3,8 @@
 # Ours (the thesis gives no bar size): a 0.04 x 3.0 x 0.04 m bar, top at 0.95 m, across the whole width at
 # x = 0. Note its collision ellipsoid S_o (cuboid-bounding, beta_o = 0.2) reaches 1.17 m, so the planner's
 # free gap under the 1.8 m ceiling is 0.63 m (< 0.77 m cable): harder than the physical 0.85 m gap. The pass
-# needs the planner's swing-up (planner `swing_up`, on by default): from a hover a local plan sees no lift in a
-# swing and stops in front of the bar (the thesis' "deadlock"); `swing_up: {enabled: false}` flies that.
+# needs the planner's swing-up (planner `swing_up`, on by default): at N = 18 (0.9 s) a plan from a hover does not
+# find the swing and stops in front of the bar (the thesis' "deadlock"); `swing_up: {enabled: false}` flies that.
 # Passes: waypoints +-1.5 m, the next sent when within 0.2 m (rapid, successive, bidirectional); start at
 # (-2.0, 0, 1.5) so the last waypoint (-1.5, 0, 1.5) is distinct from the start.
 name: agile_bar

@@ -226,8 +226,9 @@ class Deadlock(StrictModel):
 
 class SwingUp(StrictModel):
     """Ours, on by default: pump the payload's swing sideways while short of static structure that the hanging
-    load cannot clear but a swung one can (the high bar, VI-A; :mod:`onboard.planner.swing_up`). Off: a local
-    plan stops in front of such a bar (the thesis' "deadlock")."""
+    load cannot clear but a swung one can (the high bar, VI-A; :mod:`onboard.planner.swing_up`). Off: at the
+    thesis' N = 18, Δt = 0.05 s the plan stops in front of such a bar (the thesis' "deadlock"); a horizon of a
+    whole swing period (N = 36) finds the pass without it, at twice the solve cost."""
 
     enabled: bool = True
     range_m: float = Field(default=1.5, gt=0, description="the obstacle's centre is at most this far ahead "

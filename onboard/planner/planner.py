@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from onboard.model.geometry import ellipsoid_axes_from_cuboid
-from onboard.model.layout import IDX, NU, NX, POS, VEL
+from onboard.model.layout import NU, NX, POS, VEL
 from onboard.model.params import CABLE_LENGTH_INDEX, VehicleParams
 from onboard.planner import refuge, stall, swing_up
 from onboard.planner.assess import assess_function
@@ -388,13 +388,7 @@ class Planner:
                                   su.range_m)
         if i is None:
             return goal, ""
-        e = goal[:2] - p[:2]
-        e = e / max(float(np.linalg.norm(e)), 1e-9)
-        rate = swing_up.lateral_rate(float(x0[IDX["theta_l_rad"]]), float(x0[IDX["phi_l_rad"]]),
-                                     float(x0[IDX["theta_l_dot_rad_s"]]), float(x0[IDX["phi_l_dot_rad_s"]]),
-                                     length, np.array([-e[1], e[0]]))
-        target = swing_up.pump_goal(goal, p, rate, su.offset_m)
-        return target, f", swing-up over {over[i][0].name}"
+        return swing_up.pump_goal(goal, x0, length, su.offset_m), f", swing-up over {over[i][0].name}"
 
     def _refuge_goal(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate]
                      ) -> tuple[np.ndarray, np.ndarray, str] | None:

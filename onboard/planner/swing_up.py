@@ -2,19 +2,21 @@
 clear (ours, ``swing_up`` in the planner config; on by default).
 
 The thesis' high bar (VI-A) is "impossible to execute without reducing the system's total vertical dimension
-by swinging the load". A local plan does not find that swing from a hover: with the load hanging straight
-down the payload's height has no first-order dependence on the swing angles (z_l = z_q - l cos(phi) cos(theta),
-whose gradient is 0 at phi = theta = 0). The Gauss-Newton model (RTI), and a converged interior point solve
-alike, then see a forward swing only as the payload moving into the bar at the same height, and the plan
-stops in front of it (the thesis' "deadlock"). Measured on the planner's own plant (``agile_bar``, N = 18 and
-36, Δt 0.05-0.1 s, IPOPT or RTI, with and without a pumping swing along the pass): no pass.
+by swinging the load". At the thesis' horizon (N = 18 at Δt = 0.05 s: 0.9 s, half a swing period) the plan does
+not find that swing from a hover and stops about 0.4 m in front of the bar, the thesis' "deadlock". The
+payload's height is of second order in the swing angles (z_l = z_q - l cos(phi) cos(theta), flat at
+phi = theta = 0), so the lift a swing brings shows only once the swing is large, which a 0.9 s plan from rest
+never reaches. A plan that sees a whole swing period does find it, as the thesis expected ("increasing the
+horizon could rectify this"): on the planner's own plant (``agile_bar``, swing-up off) N = 36 flies 6 of 6
+passes, 18 cm clear, and N = 18 at Δt = 0.1 s flies 6 of 6, 0.7 cm clear; N = 18 at Δt = 0.05 s flies none
+(the RTI or converged IPOPT). The swing-up keeps N = 18 and its solve time.
 
-What works is a swing *across* the pass: it lifts the payload without carrying it into the bar, and once the
-angles are large the model sees the lift. So while the vehicle is short of such an obstacle the planner's goal
-is offset sideways, normal to the line to the goal, by ``offset_m`` against the payload's sideways swing rate
-(energy pumping: the quadrotor accelerates away from the way the load swings, as one pumps a swing), the goal's
-along-track part unchanged; the collision constraints and the field are untouched, so the plan stays as safe as
-any other. Once the quadrotor is past the obstacle's centre the real goal comes back.
+The swing-up pumps a swing *across* the pass instead: it lifts the payload without carrying it into the bar, and
+once the angles are large the model sees the lift. So while the vehicle is short of such an obstacle the
+planner's goal is offset sideways, normal to the line to the goal, by ``offset_m`` against the payload's
+sideways swing rate (energy pumping: the quadrotor accelerates away from the way the load swings, as one pumps a
+swing), the goal's along-track part unchanged; the collision constraints and the field are untouched, so the
+plan stays as safe as any other. Once the quadrotor is past the obstacle's centre the real goal comes back.
 
 The trigger, each period: a static obstacle (kind ``static``, standing still) whose S_o does not span the room's
 height (:meth:`onboard.planner.problem.PlannerProblem.blocks_height`), whose centre lies ahead along the line to
@@ -29,17 +31,22 @@ from collections.abc import Sequence
 import numpy as np
 
 from onboard.model.geometry import quadric
+from onboard.model.kinematics import cable_vector
+from onboard.model.layout import IDX, POS
 
 SAMPLE_STEP_M = 0.05
+RATE_STEP_S = 1e-4
 
 
 def lateral_rate(theta: float, phi: float, theta_dot: float, phi_dot: float, length_m: float,
                  n: np.ndarray) -> float:
-    """The payload's horizontal velocity relative to the quadrotor along the unit vector n (2,) [m/s], from
-    the cable vector l [sin(phi) cos(theta), sin(theta), -cos(phi) cos(theta)] (:mod:`onboard.model.kinematics`)."""
-    st, ct, sp, cp = np.sin(theta), np.cos(theta), np.sin(phi), np.cos(phi)
-    v = length_m * np.array([-sp * st * theta_dot + cp * ct * phi_dot, ct * theta_dot])
-    return float(v @ n)
+    """The payload's horizontal velocity relative to the quadrotor along the unit vector n (2,) [m/s]: the
+    model's cable vector (:func:`onboard.model.kinematics.cable_vector`) differentiated along the swing rates
+    (a central difference, exact to O(RATE_STEP_S^2))."""
+    h = RATE_STEP_S
+    ahead = np.asarray(cable_vector(theta + h * theta_dot, phi + h * phi_dot, length_m), float)
+    behind = np.asarray(cable_vector(theta - h * theta_dot, phi - h * phi_dot, length_m), float)
+    return float((ahead - behind)[:2] @ np.asarray(n, float)) / (2.0 * h)
 
 
 def blocker_over(p_q: np.ndarray, goal: np.ndarray, length_m: float, centers: Sequence[np.ndarray],
@@ -68,14 +75,17 @@ def blocker_over(p_q: np.ndarray, goal: np.ndarray, length_m: float, centers: Se
     return best_i
 
 
-def pump_goal(goal: np.ndarray, p_q: np.ndarray, rate_m_s: float, offset_m: float) -> np.ndarray:
-    """The goal offset sideways (normal to the line p_q -> goal, horizontal) by ``offset_m`` against the
-    payload's sideways rate ``rate_m_s`` along the left normal; at rest (|rate| < 1 mm/s): to the left."""
-    goal, p_q = np.asarray(goal, float), np.asarray(p_q, float)
-    e = goal[:2] - p_q[:2]
+def pump_goal(goal: np.ndarray, x: np.ndarray, length_m: float, offset_m: float) -> np.ndarray:
+    """The goal offset sideways (normal to the line from the quadrotor of state x (16,) to the goal,
+    horizontal) by ``offset_m`` against the payload's sideways swing rate (:func:`lateral_rate`); at rest
+    (|rate| < 1 mm/s): to the left."""
+    goal, x = np.asarray(goal, float), np.asarray(x, float)
+    e = goal[:2] - x[POS][:2]
     e = e / max(float(np.linalg.norm(e)), 1e-9)
     n = np.array([-e[1], e[0]])
-    sign = -np.sign(rate_m_s) if abs(rate_m_s) > 1e-3 else 1.0
+    rate = lateral_rate(float(x[IDX["theta_l_rad"]]), float(x[IDX["phi_l_rad"]]),
+                        float(x[IDX["theta_l_dot_rad_s"]]), float(x[IDX["phi_l_dot_rad_s"]]), length_m, n)
+    sign = -np.sign(rate) if abs(rate) > 1e-3 else 1.0
     out = goal.copy()
     out[:2] += sign * offset_m * n
     return out

@@ -57,13 +57,18 @@ def test_the_lateral_rate_is_the_payloads_sideways_velocity(vehicle) -> None:
         assert got == pytest.approx(float(v[:2] @ n), abs=1e-5)
 
 
-def test_the_pump_offsets_the_goal_against_the_sideways_swing() -> None:
-    goal, p = np.array([1.5, 0.0, 1.5]), np.array([-1.0, 0.0, 1.5])
-    left = np.array([0.0, 1.0])
-    swinging_left = swing_up.pump_goal(goal, p, rate_m_s=0.4, offset_m=0.5)
-    np.testing.assert_allclose(swinging_left, [1.5, -0.5, 1.5])  # the load swings left: accelerate right
-    np.testing.assert_allclose(swing_up.pump_goal(goal, p, -0.4, 0.5), [1.5, 0.5, 1.5])
-    np.testing.assert_allclose(swing_up.pump_goal(goal, p, 0.0, 0.5)[:2], goal[:2] + 0.5 * left)  # at rest: left
+def test_the_pump_offsets_the_goal_against_the_sideways_swing(vehicle) -> None:
+    goal, l = np.array([1.5, 0.0, 1.5]), vehicle.cable_length_m
+    x = model.hover_state((-1.0, 0.0, 1.5))  # flying +x: left is +y, where theta_l swings the payload
+
+    def with_rate(theta_dot: float) -> np.ndarray:
+        s = x.copy()
+        s[model.IDX["theta_l_dot_rad_s"]] = theta_dot
+        return swing_up.pump_goal(goal, s, l, 0.5)
+
+    np.testing.assert_allclose(with_rate(0.5), [1.5, -0.5, 1.5])   # the load swings left: accelerate right
+    np.testing.assert_allclose(with_rate(-0.5), [1.5, 0.5, 1.5])
+    np.testing.assert_allclose(with_rate(0.0), [1.5, 0.5, 1.5])    # at rest: left
 
 
 def test_only_structure_the_hanging_payload_would_hit_triggers_it(vehicle) -> None:
