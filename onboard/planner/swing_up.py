@@ -30,9 +30,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from onboard.model.geometry import quadric
 from onboard.model.kinematics import cable_vector
 from onboard.model.layout import IDX, POS
+from onboard.planner.stall import inside
 
 SAMPLE_STEP_M = 0.05
 RATE_STEP_S = 1e-4
@@ -68,9 +68,9 @@ def blocker_over(p_q: np.ndarray, goal: np.ndarray, length_m: float, centers: Se
         along = float((c[:2] - p_q[:2]) @ e)
         if not (0.0 < along <= range_m and along < d0):
             continue
-        if np.any(np.asarray(quadric(line, c, ax)) < 0.0):
+        if inside(line, c, ax).any():
             continue  # the quadrotor's own line is blocked: a thing to go round, not over
-        if np.any(np.asarray(quadric(hang, c, ax)) < 0.0) and along < best:
+        if inside(hang, c, ax).any() and along < best:
             best, best_i = along, i
     return best_i
 
