@@ -11,7 +11,9 @@ seeds: 4
 axes:
   - {name: task, path: scenario, values: [simple_task, slalom_task]}
   - name: method                  # minimal_swing_horizon: the same with eq 28's p_start read as the plan's
-    values: [nmpc, minimal_swing, minimal_swing_horizon]   # first state (planner nav_scale_from: horizon)
-    sets: [{}, {planner.weights.swing: 1.0}, {planner.weights.swing: 1.0, planner.nav_scale_from: horizon}]
+    values: [nmpc, minimal_swing, minimal_swing_horizon, nmpc_climb]  # first state (planner nav_scale_from:
+    sets: [{}, {planner.weights.swing: 1.0},                 # horizon); nmpc_climb: the NMPC with the climb-rate
+           {planner.weights.swing: 1.0, planner.nav_scale_from: horizon},  # command's own input weight (ours)
+           {planner.weights.climb_input: 0.001}]
 overrides: {duration_s: 30}
 variants: [nominal, mismatch]

@@ -8,6 +8,10 @@ nav_min_distance_m: 0.5     # floor of |p_goal - p_start| in eq 28's normaliser 
 weights:                    # Table III
   navigation: 1.0           # w_nav, terminal only (eq 28)
   inputs: 0.01              # w_in (eq 32)
+  climb_input: null         # ours, opt-in: w_in of the climb-rate command alone (null: inputs, the thesis' I_3); 0.001
+                            # flies out a height error near the end of a long task (eq 28 / task length^2 prices
+                            # it at almost nothing): Table IV's slalom 7.59 -> 5.62 s mismatched, 5.33 -> 5.55 s
+                            # nominal (README)
   potential_field: 1.2      # w_pf (eq 29)
   swing: 0.001              # w_swing (eq 33); 1.0 is the "minimal swing" baseline of Table IV
   steering: 0.05            # w_steer (eq 31), used only when steering.enabled

@@ -80,6 +80,9 @@ def _study_v_a2(groups: list[Group], out: Path, wall: float | None) -> tuple[str
     return "\n\n".join(text), vs
 
 
+NMPC_METHODS = ("nmpc", "nmpc_climb")   # table4's NMPC as the thesis weighs it, and with weights.climb_input
+
+
 def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
     rows: list[dict[str, Any]] = []
     vs: list[Verdict] = []
@@ -95,9 +98,10 @@ def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
                      "total": (ttg or 0.0) + (off_mean or 0.0) if ttg is not None else None,
                      "th_off": th.get("offline_s"), "th_ttg": th.get("time_to_goal_s"),
                      "collided": sum(collided(r) for r in g.rows)})
-        if method == "nmpc" and th:
+        if method in NMPC_METHODS and th:
             ok = ttg is not None and g.count("reached_goal") == g.n and ttg <= float(th["time_to_goal_s"])
-            vs.append(Verdict(f"Table IV NMPC {task} ({g.variant}) <= {th['time_to_goal_s']} s",
+            name = "NMPC" if method == "nmpc" else f"NMPC ({method})"
+            vs.append(Verdict(f"Table IV {name} {task} ({g.variant}) <= {th['time_to_goal_s']} s",
                               f"{fmt(ttg)} s mean, {g.count('reached_goal')}/{g.n} reached", ok))
     for task in ("simple_task", "slalom_task"):
         for variant in ("nominal", "mismatch"):

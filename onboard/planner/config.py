@@ -25,6 +25,13 @@ class Weights(StrictModel):
 
     navigation: float = Field(default=1.0, ge=0, description="w_nav, terminal normalised distance, eq 28")
     inputs: float = Field(default=0.01, ge=0, description="w_in, eq 32")
+    climb_input: float | None = Field(
+        default=None, ge=0, description="ours, opt-in: w_in for the climb-rate command alone [per (m/s)^2]; null: "
+        "inputs, the thesis (eq 32's I_3 weighs a radian of tilt and a m/s of climb alike). With eq 28 "
+        "normalised by the task's length, the thesis' weight leaves a height error near the goal nearly "
+        "unpriced: from 0.45 m above a goal 5 m from the start the plan descends at ~0.06 m/s (1.33 m after 2 s, "
+        "1.10 m after 8 s); at 0.001 it is at 1.07 m after 2 s. Not the default: the nominal slalom takes 5.55 s "
+        "against 5.33, and among two people it moved the closest approaches both ways (README)")
     potential_field: float = Field(default=1.2, ge=0, description="w_pf, eq 29")
     swing: float = Field(default=0.001, ge=0, description="w_swing, eq 33")
     steering: float = Field(default=0.05, ge=0, description="w_steer, eq 31 (used only if steering on)")

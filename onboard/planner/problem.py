@@ -12,7 +12,7 @@ residuals plus a linear (exact) slack penalty::
 physical, a person's buffer beta_o is not, so a plan that cannot keep both gives up buffer first; at 10, among
 8 movers on the mismatched plant, that buffer became contact.)
 
-    r_s = [ sqrt(w_in) u                                         eq 32
+    r_s = [ sqrt(w_in) [u_pitch, u_roll], sqrt(w_in,climb) u_climb   eq 32 (w_in,climb = w_in: the thesis' I_3)
             sqrt(w_swing) [theta_l, phi_l]                       eq 33
             sqrt(w_pf a_j) min(0, d_o(p_b, S_e,j))  b in {quadrotor, payload, cable CPA}, per slot j   eq 29
             sqrt(w_steer) (v_xy / sqrt(|v_xy|^2 + eps^2) - e*)                                          eq 31
@@ -104,7 +104,8 @@ class ParamLayout:
     w_wall = 16
     envelope = 17          # 1: the stage's swing-envelope rows bind (workspace.swing_envelope, stage N), 0: not
     wall_slack = 18        # the workspace slacks' price as a multiple of w_slack (weights.wall_slack; 1: the thesis)
-    obstacles_start = 19
+    w_in_climb = 19        # w_in of the climb-rate command (weights.climb_input; w_in: the thesis)
+    obstacles_start = 20
 
     def __init__(self, slots: int) -> None:
         self.slots = slots
@@ -222,7 +223,8 @@ class PlannerProblem:
         p, pv = ca.SX.sym("p", self.np), ca.SX.sym("pv", N_PARAMS)
         L = self.layout
         nav = ca.sqrt(p[L.w_nav_stage] * p[L.nav_scale]) * (x[POS] - p[L.goal])
-        r = ca.vertcat(ca.sqrt(p[L.w_in]) * u, self._common_residuals(x, p, pv), nav)
+        r_in = ca.vertcat(ca.sqrt(p[L.w_in]) * u[0:2], ca.sqrt(p[L.w_in_climb]) * u[2])
+        r = ca.vertcat(r_in, self._common_residuals(x, p, pv), nav)
         return ca.Function("mavp_planner_rs", [x, u, p, pv], [r], ["x", "u", "p", "pv"], ["r"])
 
     @cached_property
@@ -400,6 +402,7 @@ class PlannerProblem:
         P[L.w_nav], P[L.w_in], P[L.w_pf] = w["navigation"], w["inputs"], w["potential_field"]
         P[L.w_swing], P[L.w_slack], P[L.w_nav_stage] = w["swing"], w["slack"], w["navigation_stage"]
         P[L.wall_slack] = w["wall_slack"]
+        P[L.w_in_climb] = w["inputs"] if w["climb_input"] is None else w["climb_input"]
         if disturbance_n is not None:
             d = np.asarray(disturbance_n, float).ravel()
             if d.size != 3 or not np.all(np.isfinite(d)):
