@@ -5,6 +5,8 @@
   (at 0.2 s the globalised RTI nearly copes without it: 4.8 s blind, 3.3 s told; at 0.1 s 3.1 / 3.2 s).
 * A steady external force (wind): the estimator's force states hand it to the planner's model
   (``onboard.use_disturbance_estimate``), so the vehicle settles on the goal instead of short of it.
+* A filter that lets its positions wander (estimator ``q_config_diag``): with wind, default.yaml's velocity
+  lags the vehicle's; ``kinematic.yaml`` (positions' process noise 1e-6, opt-in) keeps it on the truth.
 * Commands it does not know: while the autopilot flies its own take-off, the estimator's input model is told
   the climb rate it sees (not a zero command), so the planner that takes over knows the climb is the
   autopilot's and does not brake it into a sink.
@@ -18,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from mavp.flightlog import read_records
 from mavp.sim.run import run_scenario
 from mavp.sim.scenario import Scenario, load_scenario
 
@@ -73,3 +76,29 @@ def test_the_planner_takes_over_from_the_take_off_without_a_sink(tmp_path: Path)
     t0 = m["mission_start_s"]  # the planner takes the goal over (after the take-off and its settling)
     first = np.array([r["pos_enu_m"][2] for r in traj if t0 <= r["t_s"] <= t0 + 1.5])
     assert first.size > 10 and first.min() > 0.93, first.min()
+
+
+def _velocity_bias(run: Path) -> np.ndarray:
+    """Mean (estimate - truth) horizontal velocity over the planner's cycles [m/s]."""
+    traj = json.loads((run / "truth.json").read_text())["trajectory"]
+    t = np.array([r["t_s"] for r in traj])
+    v = np.array([r["vel_enu_m_s"][:2] for r in traj])
+    err = []
+    for rec in read_records(run / "onboard.mcap", topics={"/onboard/cycle"}):
+        d = rec.data
+        if d.get("state") == "nmpc" and d.get("estimate"):
+            err.append(np.array(d["estimate"]["x"][11:13]) - v[min(np.searchsorted(t, d["t_s"]), len(t) - 1)])
+    assert len(err) > 40
+    return np.mean(err, axis=0)
+
+
+def test_a_filter_whose_positions_follow_their_velocities_is_not_biased_by_wind(tmp_path: Path) -> None:
+    """0.3 m/s of steady wind against the simple task's flight, no other error."""
+    bias = {}
+    for est in ("default", "kinematic"):
+        _fly(tmp_path, est, duration_s=8.0, fidelity={"wind_mean_enu_m_s": [-0.3, 0.0, 0.0]},
+             onboard={"estimator": est})
+        bias[est] = _velocity_bias(tmp_path / est)
+    # measured: default +0.059 m/s in x (the wind's force state converges in ~2 s; its positions meanwhile move
+    # with the measurements), kinematic +0.007 m/s; time to the goal 2.69 / 2.62 s
+    assert abs(bias["kinematic"][0]) < 0.02 and abs(bias["default"][0]) > 0.04, bias
