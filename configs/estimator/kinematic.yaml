@@ -19,16 +19,6 @@ ukf:
   alpha: 0.1
   beta: 2.0
   kappa: 0.0
-  # Offset-free estimation: an external force on the quadrotor f_q (ENU, N) joins the UKF as a random
-  # walk and enters the model as w = [f_q, 0, 0, 0], so a persistent force (wind: 0.3 m/s on k_Dq = 0.28
-  # is ~0.1 N) is estimated instead of biasing the velocity (off: +0.2..0.3 m/s for as long as it blows).
-  # q is a trade-off, measured (bench, 10 seeds, noise "all"): the bench's truth has no persistent force,
-  # only white kicks, and the force state low-passes them into the velocity. q = 1e-5 N^2 per step costs
-  # vx/vy ~1/0.4 NRMSE points (95.3/95.2 against the 95 target) and removes a 0.1 N step's velocity bias
-  # with a ~2 s time constant at 120 Hz mocap (0.08 m/s left after 1 s, 0.02 after 3.5 s; off: 0.2 m/s
-  # for good); q = 1e-4 halves that time but gives vx/vy 94.0/94.3, q = 1e-3 (~1 s) 92.4/93.0.
-  # p0 = 4e-4 (0.02 N std) is about the steady-state variance: larger lets the force soak up the start-up
-  # transient of a wrong initial state (bench: -0.7 points on vx at 1e-2).
   disturbance:
     enabled: true
     q_force_diag: [1.0e-5, 1.0e-5, 1.0e-5]   # random-walk variance of [fx, fy, fz] per dt_ref, N^2
@@ -40,10 +30,6 @@ gate_probability: 0.9999          # NIS gate: chi-square quantile (5 dof: 25.7)
 max_consecutive_rejections: 12    # 0.1 s at 120 Hz, then re-initialise from the measurement
 healthy_max_age_s: 0.25
 healthy_max_pos_std_m: 0.10
-# The cable length, measured online (onboard.estimation.cable): the mean suspension-to-payload distance
-# over frames with the payload off the floor and within 15 % of the configured length. It replaces the
-# configured (tape-measured) length in the UKF's model and the planner after 60 samples (0.5 s at 120 Hz).
-# A 5 % error otherwise misplaces the planned payload by up to 4 cm at a 45 deg swing.
 cable:
   enabled: true
   time_constant_s: 2.0

@@ -150,3 +150,13 @@ def test_a_misspelled_key_in_the_disturbance_block_is_refused_naming_the_legal_k
         EstimatorConfig.model_validate({"ukf": {"disturbance": {"q_force_diag": [-1.0, 0.0, 0.0]}}})
     assert EstimatorConfig().ukf.disturbance.enabled is False  # the thesis' model: no external force
     assert load_estimator_config("thesis").ukf.disturbance.enabled is False
+
+
+def test_the_kinematic_config_is_the_default_but_for_the_positions_process_noise() -> None:
+    """configs/estimator/kinematic.yaml copies default.yaml (no inheritance in the schema): they must not drift."""
+    default, kinematic = load_estimator_config("default"), load_estimator_config("kinematic")
+    q = list(default.ukf.q_config_diag)
+    assert list(kinematic.ukf.q_config_diag) == [1.0e-6] * 3 + q[3:]
+    same = kinematic.model_copy(update={"name": default.name, "ukf": kinematic.ukf.model_copy(
+        update={"q_config_diag": default.ukf.q_config_diag})})
+    assert same.model_dump() == default.model_dump()
