@@ -1,7 +1,7 @@
 """``weights.climb_input`` (ours): the climb-rate command's own input weight. Eq 32 weighs a radian of tilt and a
 m/s of climb alike (I_3), and eq 28 divides the terminal distance by the task's length squared, so near the end
 of a long task a height error is priced at almost nothing against the climb it takes to remove: on the
-mismatched plant a plan that climbed to lift a swinging payload then sank back at ~6 cm/s (the slalom, seed 2:
+mismatched plant a plan that had climbed 0.46 m near the goal sank back at ~6 cm/s (the slalom, seed 2:
 12.97 s to the goal against 5.7-5.9 s for the other seeds). Opt-in: the default keeps the thesis' weight."""
 
 from __future__ import annotations
