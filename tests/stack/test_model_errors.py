@@ -23,6 +23,7 @@ import numpy as np
 from mavp.flightlog import read_records
 from mavp.sim.run import run_scenario
 from mavp.sim.scenario import Scenario, load_scenario
+from onboard.model.layout import VEL
 
 
 def _fly(tmp_path: Path, name: str, hold_s: float = 1.0, check_safe: bool = True, **changes: Any) -> dict[str, Any]:
@@ -87,7 +88,7 @@ def _velocity_bias(run: Path) -> np.ndarray:
     for rec in read_records(run / "onboard.mcap", topics={"/onboard/cycle"}):
         d = rec.data
         if d.get("state") == "nmpc" and d.get("estimate"):
-            err.append(np.array(d["estimate"]["x"][11:13]) - v[min(np.searchsorted(t, d["t_s"]), len(t) - 1)])
+            err.append(np.asarray(d["estimate"]["x"])[VEL][:2] - v[min(np.searchsorted(t, d["t_s"]), len(t) - 1)])
     assert len(err) > 40
     return np.mean(err, axis=0)
 
