@@ -135,6 +135,7 @@ class Onboard:
         self._route_leg = 0
         self._orbit_t0: float | None = None              # when it started moving
         self.hold_point: np.ndarray | None = None
+        self._ground_xy: np.ndarray | None = None         # where the vehicle stood before its take-off (ENU, m)
         self._cable_told: set[str] = set()               # the cable-length events already given
         self.last_plan: PlanResult | None = None
         self._tail: tuple[float, np.ndarray] | None = None  # the last fresh plan's time and inputs (HOLD)
@@ -451,8 +452,12 @@ class Onboard:
             mocap_age_s=self._mocap_age_s(now), planner_failures=self.planner.consecutive_failures,
             ground_link_age_s=link_age, goal_reached=goal_reached, has_goal=has_goal,
             outside_workspace_m=outside, battery_low=0 <= tel.battery_remaining_pct < 15, command=cmd,
-            speed_m_s=float(np.linalg.norm(est.vel_enu_m_s)) if est is not None else 0.0)
+            speed_m_s=float(np.linalg.norm(est.vel_enu_m_s)) if est is not None else 0.0,
+            hold_distance_m=float(np.linalg.norm(est.pos_enu_m[0:2] - self.hold_point[0:2]))
+            if est is not None and self.hold_point is not None and self.fsm.state is FlightState.HOVER else math.inf)
         prev_state = self.fsm.state
+        if prev_state in (FlightState.IDLE, FlightState.ARMING) and est is not None:
+            self._ground_xy = est.pos_enu_m[0:2].copy()
         decision = self.fsm.update(inputs)
         for e in decision.events:
             self._event(e)
@@ -460,8 +465,10 @@ class Onboard:
                 and not (prev_state is FlightState.RETURN and self.hold_point is not None):  # that one is inside
             self.hold_point = self.goal.copy() if (self.goal is not None and goal_reached) \
                 else est.pos_enu_m.copy()
-            if prev_state is FlightState.TAKEOFF:  # settle at the take-off height, not where take-off ended
+            if prev_state is FlightState.TAKEOFF:  # settle at the take-off height, not where take-off ended,
                 self.hold_point[2] = self.cfg.failsafe.takeoff_altitude_m
+                if self._ground_xy is not None:  # and above the spot it took off from (wind drifts the climb)
+                    self.hold_point[0:2] = self._ground_xy
         if decision.state is FlightState.RETURN and prev_state is not FlightState.RETURN and est is not None:
             inset = np.minimum(self.cfg.failsafe.geofence_return_inset_m, (ws_hi - ws_lo) / 2)
             self.hold_point = np.clip(est.pos_enu_m, ws_lo + inset, ws_hi - inset)

@@ -11,9 +11,11 @@ seeds: 4
 axes:
   - {name: task, path: scenario, values: [simple_task, slalom_task]}
   - name: method                  # minimal_swing_horizon: the same with eq 28's p_start read as the plan's
-    values: [nmpc, minimal_swing, minimal_swing_horizon, nmpc_climb]  # first state (planner nav_scale_from:
-    sets: [{}, {planner.weights.swing: 1.0},                 # horizon); nmpc_climb: the NMPC with the climb-rate
-           {planner.weights.swing: 1.0, planner.nav_scale_from: horizon},  # command's own input weight (ours)
-           {planner.weights.climb_input: 0.001}]
+    values: [nmpc, minimal_swing, minimal_swing_horizon, nmpc_climb, nmpc_flight]  # first state (planner
+    sets: [{}, {planner.weights.swing: 1.0},                 # nav_scale_from: horizon); nmpc_climb: the NMPC with
+           {planner.weights.swing: 1.0, planner.nav_scale_from: horizon},  # the climb-rate command's own input
+           {planner.weights.climb_input: 0.001},             # weight (ours); nmpc_flight: with eq 28's height error
+           {planner.nav_height_length_m: 1.0, onboard.estimator: kinematic}]  # over 1 m and the kinematic
+                                  # estimator (ours, both opt-in)
 overrides: {duration_s: 30}
 variants: [nominal, mismatch]

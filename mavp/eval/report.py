@@ -80,7 +80,8 @@ def _study_v_a2(groups: list[Group], out: Path, wall: float | None) -> tuple[str
     return "\n\n".join(text), vs
 
 
-NMPC_METHODS = ("nmpc", "nmpc_climb")   # table4's NMPC as the thesis weighs it, and with weights.climb_input
+NMPC_METHODS = ("nmpc", "nmpc_climb", "nmpc_flight")   # table4's NMPC as the thesis weighs it, with
+# weights.climb_input, and with the height normaliser and the kinematic estimator (configs/campaigns/table4.yaml)
 
 
 def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:

@@ -105,7 +105,8 @@ class ParamLayout:
     envelope = 17          # 1: the stage's swing-envelope rows bind (workspace.swing_envelope, stage N), 0: not
     wall_slack = 18        # the workspace slacks' price as a multiple of w_slack (weights.wall_slack; 1: the thesis)
     w_in_climb = 19        # w_in of the climb-rate command (weights.climb_input; w_in: the thesis)
-    obstacles_start = 20
+    nav_scale_z = 20       # eq 28's normaliser of the height error (nav_height_length_m; nav_scale: the thesis)
+    obstacles_start = 21
 
     def __init__(self, slots: int) -> None:
         self.slots = slots
@@ -216,13 +217,20 @@ class PlannerProblem:
             out.append(ca.sqrt(p[self.layout.w_wall]) * ca.fmin(0.0, (d - m) / m))
         return out
 
+    def _nav_error(self, x: ca.SX, p: ca.SX) -> ca.SX:
+        """(p_q - p_goal) / max(|p_goal - p_start|, d_min), eq 28's normalised distance; the height error over
+        its own normaliser (nav_height_length_m; by default the same one: the thesis)."""
+        L = self.layout
+        e = x[POS] - p[L.goal]
+        return ca.vertcat(ca.sqrt(p[L.nav_scale]) * e[0:2], ca.sqrt(p[L.nav_scale_z]) * e[2])
+
     @cached_property
     def stage_residual(self) -> ca.Function:
         """r_s(x, u, p_k, pv): stage residuals (eq 29, 31-33)."""
         x, u = ca.SX.sym("x", NX), ca.SX.sym("u", NU)
         p, pv = ca.SX.sym("p", self.np), ca.SX.sym("pv", N_PARAMS)
         L = self.layout
-        nav = ca.sqrt(p[L.w_nav_stage] * p[L.nav_scale]) * (x[POS] - p[L.goal])
+        nav = ca.sqrt(p[L.w_nav_stage]) * self._nav_error(x, p)
         r_in = ca.vertcat(ca.sqrt(p[L.w_in]) * u[0:2], ca.sqrt(p[L.w_in_climb]) * u[2])
         r = ca.vertcat(r_in, self._common_residuals(x, p, pv), nav)
         return ca.Function("mavp_planner_rs", [x, u, p, pv], [r], ["x", "u", "p", "pv"], ["r"])
@@ -232,7 +240,7 @@ class PlannerProblem:
         """r_t(x, p_N, pv): terminal residuals (eq 28 plus eq 29, 31, 33)."""
         x, p, pv = ca.SX.sym("x", NX), ca.SX.sym("p", self.np), ca.SX.sym("pv", N_PARAMS)
         L = self.layout
-        nav = ca.sqrt(p[L.w_nav] * p[L.nav_scale]) * (x[POS] - p[L.goal])
+        nav = ca.sqrt(p[L.w_nav]) * self._nav_error(x, p)
         r = ca.vertcat(nav, self._common_residuals(x, p, pv))
         return ca.Function("mavp_planner_rt", [x, p, pv], [r], ["x", "p", "pv"], ["r"])
 
@@ -399,6 +407,8 @@ class PlannerProblem:
         P[L.goal] = goal[:, None]
         origin = p_q if cfg.nav_scale_from == "horizon" else start
         P[L.nav_scale] = 1.0 / max(float(np.linalg.norm(goal - origin)), cfg.nav_min_distance_m) ** 2
+        h = cfg.nav_height_length_m
+        P[L.nav_scale_z] = P[L.nav_scale] if h is None else np.maximum(P[L.nav_scale], 1.0 / h ** 2)
         P[L.w_nav], P[L.w_in], P[L.w_pf] = w["navigation"], w["inputs"], w["potential_field"]
         P[L.w_swing], P[L.w_slack], P[L.w_nav_stage] = w["swing"], w["slack"], w["navigation_stage"]
         P[L.wall_slack] = w["wall_slack"]

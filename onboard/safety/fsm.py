@@ -20,9 +20,10 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 | battery low | (reported by autopilot) | LAND |
 | restarted while airborne in GUIDED | at start | HOVER: hold position where it is |
 
-After take-off the vehicle hovers at the take-off point until it is slower than
-``takeoff_settle_speed_m_s`` (at most ``takeoff_settle_timeout_s``) before it flies a goal: a task starts
-from rest, as the thesis' do, not from the take-off's climb.
+After take-off the vehicle hovers at the take-off point (above where it stood, at the take-off height) until it
+is slower than ``takeoff_settle_speed_m_s`` and horizontally within ``takeoff_settle_distance_m`` of it (at most
+``takeoff_settle_timeout_s``) before it flies a goal: a task starts from rest where it was set, as the thesis'
+do, not from the take-off's climb, nor from wherever the wind drifted the climb.
 """
 
 from __future__ import annotations
@@ -96,6 +97,9 @@ class FailsafeConfig(StrictModel):
     takeoff_settle_speed_m_s: float = Field(
         0.1, ge=0, description="after take-off the vehicle hovers at the take-off point until slower than this "
                                "before it flies a goal: a task starts from rest, as the thesis' tasks do [m/s]")
+    takeoff_settle_distance_m: float = Field(
+        0.05, gt=0, description="... and horizontally within this distance of the take-off point (the wind "
+                                "drifts the autopilot's climb: 0.67 m/s left the vehicle 14 cm downwind) [m]")
     takeoff_settle_timeout_s: float = Field(
         3.0, ge=0, description="... but waits at most this long (0: fly the goal at once) [s]")
 
@@ -116,6 +120,7 @@ class Inputs:
     battery_low: bool = False
     command: Command | None = None
     speed_m_s: float = 0.0            # the estimate's quadrotor speed (take-off settling) [m/s]
+    hold_distance_m: float = 0.0      # the estimate's horizontal distance from where it hovers (take-off settling) [m]
 
 
 @dataclass(frozen=True)
@@ -280,7 +285,8 @@ class FlightStateMachine:
         if self._link_lost and cfg.on_link_loss == "land":
             self._go(i.t_s, FlightState.LAND, "ground link lost", ev)
             return Decision(self.state, SetpointSource.NONE, Request.LAND, tuple(ev))
-        if self._settling and (self.state is not FlightState.HOVER or i.speed_m_s < cfg.takeoff_settle_speed_m_s
+        settled = i.speed_m_s < cfg.takeoff_settle_speed_m_s and i.hold_distance_m < cfg.takeoff_settle_distance_m
+        if self._settling and (self.state is not FlightState.HOVER or settled
                                or i.t_s - self._entered_s >= cfg.takeoff_settle_timeout_s):
             self._settling = False
         if self.state is FlightState.HOVER and i.has_goal and not i.goal_reached and not self._operator_hold \

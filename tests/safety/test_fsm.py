@@ -61,6 +61,21 @@ def test_after_take_off_a_goal_waits_until_the_vehicle_has_settled() -> None:
     assert fsm.update(replace(climbing, t_s=t + 2.2)).state is FlightState.NMPC
 
 
+def test_after_take_off_a_goal_waits_until_the_vehicle_is_back_over_its_take_off_point() -> None:
+    """The wind drifts the autopilot's climb: at rest but 14 cm downwind, the task would start 14 cm long."""
+    fsm = FlightStateMachine()
+    t = _fly_to_hover(fsm, speed_m_s=0.8)  # still climbing at the hand-over
+    drifted = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True, speed_m_s=0.02)
+    assert fsm.update(replace(drifted, t_s=t + 0.05, hold_distance_m=0.14)).state is FlightState.HOVER
+    assert fsm.update(replace(drifted, t_s=t + 1.0, hold_distance_m=0.06)).state is FlightState.HOVER
+    assert fsm.update(replace(drifted, t_s=t + 1.5, hold_distance_m=0.04)).state is FlightState.NMPC
+    # a hover that cannot get there (a strong wind against a weak position hold) still ends at the timeout
+    fsm = FlightStateMachine(FailsafeConfig(takeoff_settle_timeout_s=1.0))
+    t = _fly_to_hover(fsm, speed_m_s=0.8)
+    assert fsm.update(replace(drifted, t_s=t + 0.9, hold_distance_m=0.14)).state is FlightState.HOVER
+    assert fsm.update(replace(drifted, t_s=t + 1.0, hold_distance_m=0.14)).state is FlightState.NMPC
+
+
 def test_stale_mocap_holds_level_then_lands() -> None:
     fsm = FlightStateMachine()
     t = _fly_to_hover(fsm)
