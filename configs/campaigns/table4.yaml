@@ -15,7 +15,8 @@ axes:
     sets: [{}, {planner.weights.swing: 1.0},                 # nav_scale_from: horizon); nmpc_climb: the NMPC with
            {planner.weights.swing: 1.0, planner.nav_scale_from: horizon},  # the climb-rate command's own input
            {planner.weights.climb_input: 0.001},             # weight (ours); nmpc_flight: with eq 28's height error
-           {planner.nav_height_length_m: 1.0, onboard.estimator: kinematic}]  # over 1 m and the kinematic
-                                  # estimator (ours, both opt-in)
+           {planner.nav_height_length_m: 1.0, onboard.estimator: kinematic,  # over 1 m, the kinematic
+            failsafe.takeoff_settle_distance_m: 0.05}]  # estimator, and the task started within 5 cm
+                                  # of the take-off point (ours, all opt-in)
 overrides: {duration_s: 30}
 variants: [nominal, mismatch]

@@ -21,9 +21,9 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 | restarted while airborne in GUIDED | at start | HOVER: hold position where it is |
 
 After take-off the vehicle hovers at the take-off point (above where it stood, at the take-off height) until it
-is slower than ``takeoff_settle_speed_m_s`` and horizontally within ``takeoff_settle_distance_m`` of it (at most
-``takeoff_settle_timeout_s``) before it flies a goal: a task starts from rest where it was set, as the thesis'
-do, not from the take-off's climb, nor from wherever the wind drifted the climb.
+is slower than ``takeoff_settle_speed_m_s`` (and, opt-in, horizontally within ``takeoff_settle_distance_m`` of
+it; at most ``takeoff_settle_timeout_s``) before it flies a goal: a task starts from rest, as the thesis' do,
+not from the take-off's climb (nor, with the option, from wherever the wind drifted the climb).
 """
 
 from __future__ import annotations
@@ -97,9 +97,11 @@ class FailsafeConfig(StrictModel):
     takeoff_settle_speed_m_s: float = Field(
         0.1, ge=0, description="after take-off the vehicle hovers at the take-off point until slower than this "
                                "before it flies a goal: a task starts from rest, as the thesis' tasks do [m/s]")
-    takeoff_settle_distance_m: float = Field(
-        0.05, gt=0, description="... and horizontally within this distance of the take-off point (the wind "
-                                "drifts the autopilot's climb: 0.67 m/s left the vehicle 14 cm downwind) [m]")
+    takeoff_settle_distance_m: float | None = Field(
+        None, gt=0, description="opt-in: ... and horizontally within this distance of the take-off point (a wind "
+        "drifts the autopilot's climb: 0.67 m/s left the vehicle 16 cm downwind) [m]; null: speed alone. Not the "
+        "default: with the default estimator the hover flies back at ~6 cm/s in a wind (its velocity estimate lags "
+        "the wind's drift) and waits out the timeout; with estimator kinematic it settles (README, table4)")
     takeoff_settle_timeout_s: float = Field(
         3.0, ge=0, description="... but waits at most this long (0: fly the goal at once) [s]")
 
@@ -285,7 +287,8 @@ class FlightStateMachine:
         if self._link_lost and cfg.on_link_loss == "land":
             self._go(i.t_s, FlightState.LAND, "ground link lost", ev)
             return Decision(self.state, SetpointSource.NONE, Request.LAND, tuple(ev))
-        settled = i.speed_m_s < cfg.takeoff_settle_speed_m_s and i.hold_distance_m < cfg.takeoff_settle_distance_m
+        near = cfg.takeoff_settle_distance_m is None or i.hold_distance_m < cfg.takeoff_settle_distance_m
+        settled = i.speed_m_s < cfg.takeoff_settle_speed_m_s and near
         if self._settling and (self.state is not FlightState.HOVER or settled
                                or i.t_s - self._entered_s >= cfg.takeoff_settle_timeout_s):
             self._settling = False

@@ -4,8 +4,9 @@
   sent lead to by the time the new one acts. Table IV's simple task with a 0.25 s lag in the simulated vehicle
   (at 0.2 s the globalised RTI nearly copes without it: 4.8 s blind, 3.3 s told; at 0.1 s 3.1 / 3.2 s).
 * A steady external force (wind): the estimator's force states hand it to the planner's model
-  (``onboard.use_disturbance_estimate``), so the vehicle settles on the goal instead of short of it; and the
-  task starts over its take-off point, not where the wind drifted the autopilot's climb.
+  (``onboard.use_disturbance_estimate``), so the vehicle settles on the goal instead of short of it; and, with
+  ``failsafe.takeoff_settle_distance_m``, the task starts over its take-off point, not where the wind drifted
+  the autopilot's climb.
 * A filter that lets its positions wander (estimator ``q_config_diag``): with wind, default.yaml's velocity
   lags the vehicle's; ``kinematic.yaml`` (positions' process noise 1e-6, opt-in) keeps it on the truth.
 * Commands it does not know: while the autopilot flies its own take-off, the estimator's input model is told
@@ -53,9 +54,11 @@ def test_a_steady_wind_is_estimated_and_planned_against(tmp_path: Path) -> None:
     offset = {}
     for use in (True, False):
         m = _fly(tmp_path, f"wind_{use}", hold_s=16.0, fidelity={"wind_mean_enu_m_s": [-0.6, 0.3, 0.0]},
-                 duration_s=16.0, onboard={"use_disturbance_estimate": use})
+                 duration_s=16.0, onboard={"use_disturbance_estimate": use},
+                 failsafe={"takeoff_settle_distance_m": 0.05})
         traj = json.loads((tmp_path / f"wind_{use}" / "truth.json").read_text())["trajectory"]
         if use:  # the wind drifts the autopilot's climb; the hover after it flies back over the take-off point
+            # (the default waits for rest alone: opt-in takeoff_settle_distance_m, here 5 cm)
             start = next(r for r in traj if r["t_s"] >= m["mission_start_s"])["pos_enu_m"]
             drift = float(np.linalg.norm(np.subtract(start[:2], load_scenario("simple_task").start_enu_m[:2])))
             # measured: 0.079 m (the hover's 3 s timeout); hovering where the take-off ended, 0.158 m
