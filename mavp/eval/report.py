@@ -90,10 +90,12 @@ def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
     for g in groups:
         task, method = g.values.get("task"), g.values.get("method")
         th: dict[str, Any] = dict(thesis.TABLE4.get((str(task), str(method)), {}))
+        label = method if method is not None else ", ".join(  # another axis (mismatch_effects: effect=no_wind)
+            f"{k}={v}" for k, v in g.values.items() if k not in ("task", "method") and v is not None) or None
         off = [float(r["offline_s"]) for r in g.rows if r.get("offline_s") is not None]
         ttg = g.mean("time_to_goal_s")
         off_mean = sum(off) / len(off) if off else None
-        rows.append({"task": task, "method": method, "variant": g.variant, "runs": g.n,
+        rows.append({"task": task, "method": label, "variant": g.variant, "runs": g.n,
                      "reached": g.count("reached_goal"),
                      "offline": off_mean, "ttg": ttg,
                      "total": (ttg or 0.0) + (off_mean or 0.0) if ttg is not None else None,

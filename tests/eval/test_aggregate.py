@@ -132,6 +132,19 @@ def test_table4_report_judges_the_nmpcs_options_against_the_nmpcs_row(tmp_path: 
     assert verdicts["Table IV NMPC (nmpc_flight) slalom_task (mismatch) <= 5.35 s"]["met"] is False
 
 
+def test_table4_report_labels_rows_by_another_axis_without_a_method(tmp_path: Path) -> None:
+    """configs/campaigns/mismatch_effects.yaml sweeps an ``effect`` axis: its rows say which effect was off."""
+    camp = load_model(Campaign, {"name": "e", "study": "V-B", "scenario": "simple_task", "seeds": 1, "axes": [
+        {"name": "task", "path": "scenario", "values": ["simple_task"]},
+        {"name": "effect", "values": ["all", "no_wind"], "sets": [{}, {"fidelity.wind_gust_std_m_s": 0.0}]}]})
+    for effect, ttg in (("all", 2.9), ("no_wind", 2.6)):
+        _write_run(tmp_path, f"task=simple_task,effect={effect}", {"task": "simple_task", "effect": effect},
+                   "mismatch", 0, ttg)
+    write_campaign_report(camp, tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert "| simple_task | effect=no_wind | mismatch | 1 | 1 | 0 | — | 2.60 |" in text, text
+
+
 def test_agile_report_counts_missing_passes_as_failures(tmp_path: Path) -> None:
     camp = load_model(Campaign, {"name": "a", "study": "VI-A", "scenario": "agile_bar", "seeds": 1,
                                  "axes": [{"name": "task", "path": "scenario", "values": ["agile_bar"]}]})
