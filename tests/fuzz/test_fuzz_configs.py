@@ -5,7 +5,6 @@ with leaves replaced, deleted or added; and a config that does load validates ag
 from __future__ import annotations
 
 import math
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -50,8 +49,9 @@ values = st.recursive(leaves, lambda inner: st.one_of(
 
 
 @pytest.fixture(scope="module")
-def cfg_file() -> Path:
-    return Path(tempfile.mkdtemp(prefix="mavp-fuzz-cfg-")) / "config.yaml"
+def cfg_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    # pytest's own temporary tree (pruned to the last three sessions), not a stray directory in /tmp per run
+    return tmp_path_factory.mktemp("fuzz-cfg") / "config.yaml"
 
 
 def only_config_errors(name: str, path: Path) -> BaseModel | None:
