@@ -10,7 +10,7 @@ Example (every key optional)::
     rate_hz: 20                         # control loop rate (1 / planner dt)
     planner: default                    # configs/planner/<name>.yaml or a path
     planner_overrides: {horizon: 18}    # PlannerConfig fields changed for this run
-    estimator: default                  # configs/estimator/<name>.yaml or a path
+    estimator: kinematic                # configs/estimator/<name>.yaml or a path (default: the bench-matched one)
     failsafe: {mocap_hold_after_s: 0.2} # onboard.safety.fsm.FailsafeConfig
     guided_mode: GUIDED                 # or GUIDED_NOGPS
     forward_mocap_hz: 40                # VISION_POSITION_ESTIMATE to the autopilot's EKF (0: off)
@@ -41,7 +41,7 @@ class OnboardConfig(StrictModel):
     rate_hz: float = Field(20.0, gt=0.0, le=200.0)
     planner: str = "default"
     planner_overrides: dict[str, Any] = Field(default_factory=dict)
-    estimator: str = "default"
+    estimator: str = "kinematic"
     failsafe: FailsafeConfig = Field(default_factory=lambda: FailsafeConfig())
     guided_mode: Literal["GUIDED", "GUIDED_NOGPS"] = "GUIDED"
     forward_mocap_hz: float = Field(40.0, ge=0.0, le=100.0)

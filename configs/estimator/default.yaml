@@ -1,4 +1,6 @@
-# The estimator this project flies with (mavp bench estimator compares it with thesis.yaml, Table 11-2).
+# The estimator matched to the bench's truth (mavp bench estimator's default config, compared with thesis.yaml,
+# Table 11-2; issue 4's targets). The flown one is kinematic.yaml (onboard `estimator`'s default since session 19):
+# this file with the positions' process noise 100x smaller, since a flown position integrates its velocity.
 # Variances per 0.05 s step (dt_ref_s), scaled linearly with the actual mocap dt.
 #
 # Why these numbers: measured, not guessed. The measurement noise R follows the mocap's marker noise

@@ -1,10 +1,10 @@
-# The flown estimator (default.yaml) with the positions' process noise 100x smaller (ours, session 17; opt-in:
-# onboard `estimator: kinematic`). A position is the integral of its velocity; default.yaml's 1e-4 m^2 per 0.05 s
-# step (sigma 1 cm, the bench's truth noise on every state) lets the filter move its position with the
-# measurements while its velocity lags. On the mismatched plant (table4, wind 0.3 m/s + gusts, mass/cable errors,
-# 50 ms lag) that left the velocity biased against the wind: simple task, seed 0, mean error +0.163 m/s in x
-# over the flight (rms 0.165); with 1e-6 (sigma 1 mm per step) +0.018 (rms 0.025). README "Beyond the thesis".
-# Otherwise default.yaml (its comments say why each number is what it is).
+# The flown estimator (onboard `estimator`'s default since session 19; ours, session 17): default.yaml, the filter
+# matched to the bench's truth, with the positions' process noise 100x smaller. A position is the integral of its
+# velocity; default.yaml's 1e-4 m^2 per 0.05 s step (sigma 1 cm, the bench's truth noise on every state) lets the
+# filter move its position with the measurements while its velocity lags. On the mismatched plant (table4, wind 0.3
+# m/s + gusts, mass/cable errors, 50 ms lag) that left the velocity biased against the wind: simple task, seed 0,
+# mean error +0.163 m/s in x over the flight (rms 0.165); with 1e-6 (sigma 1 mm per step) +0.018 (rms 0.025). README
+# "Beyond the thesis". Otherwise default.yaml (its comments say why each number is what it is).
 name: kinematic
 vertical_channel: ukf
 lkf:

@@ -5,9 +5,9 @@ dt_s: 0.05                  # stage length = control period [s] (Section V)
 nav_scale_from: start       # p_start of eq 28's normaliser: where the flight for this goal began; horizon: the
                             # plan's first state each period (with w_swing = 1 only that one settles on the goal)
 nav_min_distance_m: 0.5     # floor of |p_goal - p_start| in eq 28's normaliser (ours: start = goal is legal)
-nav_height_length_m: null   # ours, opt-in: eq 28's height error over at most this length [m] (null: the task's, the
+nav_height_length_m: 1.0    # ours: eq 28's height error over at most this length [m] (null: the task's, the
                             # thesis); 1.0 flies out a height error near the end of a long task without making a
-                            # climb cheaper (tests/planner/test_height_error.py)
+                            # climb cheaper (tests/planner/test_height_error.py; the default since session 19)
 weights:                    # Table III
   navigation: 1.0           # w_nav, terminal only (eq 28)
   inputs: 0.01              # w_in (eq 32)

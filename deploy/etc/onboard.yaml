@@ -8,7 +8,7 @@ zenoh_listen: []
 zenoh_connect: [tcp/127.0.0.1:7447]      # the local zenohd (deploy/zenoh/companion-router.json5)
 rate_hz: 20
 planner: default
-estimator: default
+estimator: kinematic
 guided_mode: GUIDED_NOGPS                # or GUIDED (needs the EKF origin set, docs/deploy.md)
 forward_mocap_hz: 40                     # VISION_POSITION_ESTIMATE to the EKF (VISO_TYPE 1)
 goal_tolerance_m: 0.2

@@ -80,8 +80,9 @@ def _study_v_a2(groups: list[Group], out: Path, wall: float | None) -> tuple[str
     return "\n\n".join(text), vs
 
 
-NMPC_METHODS = ("nmpc", "nmpc_climb", "nmpc_flight")   # table4's NMPC as the thesis weighs it, with
-# weights.climb_input, and with the height normaliser and the kinematic estimator (configs/campaigns/table4.yaml)
+NMPC_METHODS = ("nmpc", "nmpc_climb", "nmpc_literal", "nmpc_flight")   # table4's NMPC (configs/campaigns/table4.yaml):
+# the defaults, with weights.climb_input, with the defaults before session 19 (literal), and session 18's name for
+# today's defaults (flight; its runs still report)
 
 
 def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:

@@ -15,12 +15,13 @@ TABLE4: dict[tuple[str, str], dict[str, float | None]] = {
 }
 # the minimal-swing baseline with eq 28's p_start read as the plan's first state (planner nav_scale_from:
 # horizon; configs/campaigns/table4.yaml): the same thesis rows
-# and the NMPC with the climb-rate command's own input weight (planner weights.climb_input) or with eq 28's height
-# normaliser and the kinematic estimator (nmpc_flight): the NMPC's rows
+# and the NMPC with the climb-rate command's own input weight (planner weights.climb_input), with the defaults
+# before session 19 (nmpc_literal) or session 18's name for today's defaults (nmpc_flight): the NMPC's rows
 for _task in ("simple_task", "slalom_task"):
     TABLE4[(_task, "minimal_swing_horizon")] = TABLE4[(_task, "minimal_swing")]
     TABLE4[(_task, "nmpc_climb")] = TABLE4[(_task, "nmpc")]
     TABLE4[(_task, "nmpc_flight")] = TABLE4[(_task, "nmpc")]
+    TABLE4[(_task, "nmpc_literal")] = TABLE4[(_task, "nmpc")]
 SOLVE_MEAN_MS_N18_2OBS = 44.0      # Fig. 15d (FORCES PRO, one i7-3610QM core)
 LOOP_MEAN_MS = 66.0                # Fig. 15d
 CROSSING_MIN_SEPARATION_M = {"crossing_perpendicular": 0.45, "crossing_diagonal": 0.61}   # VI-B.1

@@ -3,7 +3,7 @@ constant-velocity tracker for people and obstacles. Inputs are mocap poses and t
 never ground truth.
 
     from onboard.estimation import VehicleEstimator, PeopleTracker, load_estimator_config
-    est = VehicleEstimator(load_estimator_config("default"), vehicle)
+    est = VehicleEstimator(load_estimator_config("kinematic"), vehicle)   # the flown tuning
     est.record_command(t, u)                  # every command sent
     est.update_mocap(vehicle_pose, payload)   # every mocap frame (MocapPose, MocapPose | None)
     e = est.estimate(t_now)                   # Estimate: x (16,), named fields, healthy, counters,

@@ -181,11 +181,12 @@ def _print_case(name: str, case: dict[str, Any]) -> None:
 def bench_estimator(
     json_path: Annotated[Path | None, typer.Option("--json", help="write the results as JSON (stable keys)")] = None,
     seeds: Annotated[int, typer.Option(help="seeds per case (thesis: 10)")] = 10,
-    config: Annotated[str, typer.Option(help="estimator config under test (configs/estimator/NAME.yaml)")] = "default",
+    config: Annotated[str, typer.Option(help="estimator config under test (configs/estimator/NAME.yaml; default: the one matched to "
+                                       "this bench's truth; the flown one is kinematic)")] = "default",
     baseline: Annotated[str, typer.Option(help="baseline config (Table 11-2)")] = "thesis",
     timing_rate_hz: Annotated[float, typer.Option(help="mocap rate of the per-update timing")] = 120.0,
 ) -> None:
-    """Table 11-3 beside the thesis, for the baseline (Table 11-2) and the flown config, two process-noise
+    """Table 11-3 beside the thesis, for the baseline (Table 11-2) and the config under test, two process-noise
     readings, with and without realistic mismatch; plus the per-update time at ``timing_rate_hz``."""
     cfgs = {"thesis" if baseline == "thesis" else baseline: load_estimator_config(baseline),
             config: load_estimator_config(config)}

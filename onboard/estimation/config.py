@@ -6,8 +6,9 @@ Noise covariances are given, like the thesis' Table 11-2, as *variances per refe
 belief does not depend on the mocap rate. Measurement covariances R are per measurement.
 
 The schema's defaults are the thesis' Table 11-2 (``configs/estimator/thesis.yaml`` spells them out);
-``configs/estimator/default.yaml`` is the tuning this project flies with (see its comments and the
-bench, ``mavp bench estimator``).
+``configs/estimator/default.yaml`` is the tuning matched to the bench's truth (``mavp bench estimator``, issue 4's
+targets; see its comments) and ``configs/estimator/kinematic.yaml``, the same with the positions integrating their
+velocities, is the one flown (the onboard process's default).
 """
 
 from __future__ import annotations

@@ -311,7 +311,7 @@ class PlannerConfig(StrictModel):
     nav_min_distance_m: float = Field(
         default=0.5, gt=0, description="floor of |p_goal - p_start| in eq 28's normaliser (start = goal)")
     nav_height_length_m: float | None = Field(
-        default=None, gt=0, description="ours, opt-in: eq 28's height error is divided by at most this length "
+        default=1.0, gt=0, description="ours: eq 28's height error is divided by at most this length "
         "[m] instead of the task's |p_goal - p_start| (null: the task's, the thesis). On a long task the thesis' "
         "normaliser leaves a height error near the goal nearly unpriced against eq 32's climb input (see "
         "weights.climb_input); this prices it without making climbing cheaper")

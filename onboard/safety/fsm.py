@@ -21,9 +21,9 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 | restarted while airborne in GUIDED | at start | HOVER: hold position where it is |
 
 After take-off the vehicle hovers at the take-off point (above where it stood, at the take-off height) until it
-is slower than ``takeoff_settle_speed_m_s`` (and, opt-in, horizontally within ``takeoff_settle_distance_m`` of
-it; at most ``takeoff_settle_timeout_s``) before it flies a goal: a task starts from rest, as the thesis' do,
-not from the take-off's climb (nor, with the option, from wherever the wind drifted the climb).
+is slower than ``takeoff_settle_speed_m_s`` and horizontally within ``takeoff_settle_distance_m`` of it (null:
+speed alone; at most ``takeoff_settle_timeout_s``) before it flies a goal: a task starts from rest, as the
+thesis' do, not from the take-off's climb nor from wherever the wind drifted the climb.
 """
 
 from __future__ import annotations
@@ -98,10 +98,11 @@ class FailsafeConfig(StrictModel):
         0.1, ge=0, description="after take-off the vehicle hovers at the take-off point until slower than this "
                                "before it flies a goal: a task starts from rest, as the thesis' tasks do [m/s]")
     takeoff_settle_distance_m: float | None = Field(
-        None, gt=0, description="opt-in: ... and horizontally within this distance of the take-off point (a wind "
-        "drifts the autopilot's climb: 0.67 m/s left the vehicle 16 cm downwind) [m]; null: speed alone. Not the "
-        "default: with the default estimator the hover flies back at ~6 cm/s in a wind (its velocity estimate lags "
-        "the wind's drift) and waits out the timeout; with estimator kinematic it settles (README, table4)")
+        0.05, gt=0, description="... and horizontally within this distance of the take-off point (a wind drifts "
+        "the autopilot's climb: 0.67 m/s left the vehicle 16 cm downwind) [m]; null: speed alone. With the "
+        "bench-matched estimator (estimator: default) the hover flies back at ~6 cm/s in a wind (its velocity "
+        "estimate lags the wind's drift) and waits out the timeout; with the flown one (kinematic) it settles "
+        "(README, table4)")
     takeoff_settle_timeout_s: float = Field(
         3.0, ge=0, description="... but waits at most this long (0: fly the goal at once) [s]")
 

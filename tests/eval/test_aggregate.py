@@ -119,9 +119,10 @@ def test_table4_report_checks_the_ordering_for_each_reading_of_eq28(tmp_path: Pa
 def test_table4_report_judges_the_nmpcs_options_against_the_nmpcs_row(tmp_path: Path) -> None:
     camp = load_model(Campaign, {"name": "t4", "study": "V-B", "scenario": "slalom_task", "seeds": 1, "axes": [
         {"name": "task", "path": "scenario", "values": ["slalom_task"]},
-        {"name": "method", "values": ["nmpc", "nmpc_climb", "nmpc_flight"],
-         "sets": [{}, {"planner.weights.climb_input": 0.001}, {"planner.nav_height_length_m": 1.0}]}]})
-    for method, ttg in (("nmpc", 7.6), ("nmpc_climb", 5.3), ("nmpc_flight", 5.4)):
+        {"name": "method", "values": ["nmpc", "nmpc_climb", "nmpc_literal", "nmpc_flight"],
+         "sets": [{}, {"planner.weights.climb_input": 0.001}, {"planner.nav_height_length_m": None},
+                  {"planner.nav_height_length_m": 1.0}]}]})
+    for method, ttg in (("nmpc", 7.6), ("nmpc_climb", 5.3), ("nmpc_literal", 5.2), ("nmpc_flight", 5.4)):
         _write_run(tmp_path, f"task=slalom_task,method={method}", {"task": "slalom_task", "method": method},
                    "mismatch", 0, ttg)
     write_campaign_report(camp, tmp_path)
@@ -129,7 +130,8 @@ def test_table4_report_judges_the_nmpcs_options_against_the_nmpcs_row(tmp_path: 
     assert verdicts["Table IV NMPC slalom_task (mismatch) <= 5.35 s"]["met"] is False
     assert verdicts["Table IV NMPC (nmpc_climb) slalom_task (mismatch) <= 5.35 s"]["met"] is True
     assert "5.35 |" in (tmp_path / "report.md").read_text().split("| nmpc_climb |")[1].splitlines()[0]
-    assert verdicts["Table IV NMPC (nmpc_flight) slalom_task (mismatch) <= 5.35 s"]["met"] is False
+    assert verdicts["Table IV NMPC (nmpc_literal) slalom_task (mismatch) <= 5.35 s"]["met"] is True
+    assert verdicts["Table IV NMPC (nmpc_flight) slalom_task (mismatch) <= 5.35 s"]["met"] is False   # session 18's runs
 
 
 def test_table4_report_labels_rows_by_another_axis_without_a_method(tmp_path: Path) -> None:

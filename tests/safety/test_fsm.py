@@ -63,12 +63,13 @@ def test_after_take_off_a_goal_waits_until_the_vehicle_has_settled() -> None:
 
 def test_after_take_off_a_goal_waits_until_the_vehicle_is_back_over_its_take_off_point() -> None:
     """The wind drifts the autopilot's climb: at rest but 14 cm downwind, the task would start 14 cm long
-    (opt-in: takeoff_settle_distance_m; without it speed alone ends the wait)."""
+    (takeoff_settle_distance_m, 5 cm by default; null: speed alone ends the wait)."""
     drifted = replace(BASE, armed=True, landed=False, altitude_m=1.0, has_goal=True, speed_m_s=0.02)
-    fsm = FlightStateMachine()  # the default: at rest is enough
+    fsm = FlightStateMachine(FailsafeConfig(takeoff_settle_distance_m=None))  # at rest is enough
     t = _fly_to_hover(fsm, speed_m_s=0.8)  # still climbing at the hand-over
     assert fsm.update(replace(drifted, t_s=t + 0.05, hold_distance_m=0.14)).state is FlightState.NMPC
-    fsm = FlightStateMachine(FailsafeConfig(takeoff_settle_distance_m=0.05))
+    assert FailsafeConfig().takeoff_settle_distance_m == 0.05
+    fsm = FlightStateMachine()
     t = _fly_to_hover(fsm, speed_m_s=0.8)
     assert fsm.update(replace(drifted, t_s=t + 0.05, hold_distance_m=0.14)).state is FlightState.HOVER
     assert fsm.update(replace(drifted, t_s=t + 1.0, hold_distance_m=0.06)).state is FlightState.HOVER
