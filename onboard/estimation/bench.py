@@ -178,11 +178,14 @@ def _print_case(name: str, case: dict[str, Any]) -> None:
           + ", ".join(f"{k}={v}" for k, v in case["counters"].items() if v))
 
 
+CONFIG_HELP = ("estimator config under test (configs/estimator/NAME.yaml; default: the one matched to this bench's "
+               "truth, issue 4's targets; the flown one is kinematic)")
+
+
 def bench_estimator(
     json_path: Annotated[Path | None, typer.Option("--json", help="write the results as JSON (stable keys)")] = None,
     seeds: Annotated[int, typer.Option(help="seeds per case (thesis: 10)")] = 10,
-    config: Annotated[str, typer.Option(help="estimator config under test (configs/estimator/NAME.yaml; default: the one matched to "
-                                       "this bench's truth; the flown one is kinematic)")] = "default",
+    config: Annotated[str, typer.Option(help=CONFIG_HELP)] = "default",
     baseline: Annotated[str, typer.Option(help="baseline config (Table 11-2)")] = "thesis",
     timing_rate_hz: Annotated[float, typer.Option(help="mocap rate of the per-update timing")] = 120.0,
 ) -> None:

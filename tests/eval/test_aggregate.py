@@ -131,7 +131,8 @@ def test_table4_report_judges_the_nmpcs_options_against_the_nmpcs_row(tmp_path: 
     assert verdicts["Table IV NMPC (nmpc_climb) slalom_task (mismatch) <= 5.35 s"]["met"] is True
     assert "5.35 |" in (tmp_path / "report.md").read_text().split("| nmpc_climb |")[1].splitlines()[0]
     assert verdicts["Table IV NMPC (nmpc_literal) slalom_task (mismatch) <= 5.35 s"]["met"] is True
-    assert verdicts["Table IV NMPC (nmpc_flight) slalom_task (mismatch) <= 5.35 s"]["met"] is False   # session 18's runs
+    # session 18's name for today's defaults still reports
+    assert verdicts["Table IV NMPC (nmpc_flight) slalom_task (mismatch) <= 5.35 s"]["met"] is False
 
 
 def test_table4_report_labels_rows_by_another_axis_without_a_method(tmp_path: Path) -> None:
