@@ -453,7 +453,7 @@ class Onboard:
             ground_link_age_s=link_age, goal_reached=goal_reached, has_goal=has_goal,
             outside_workspace_m=outside, battery_low=0 <= tel.battery_remaining_pct < 15, command=cmd,
             speed_m_s=float(np.linalg.norm(est.vel_enu_m_s)) if est is not None else 0.0,
-            hold_distance_m=float(np.linalg.norm(est.pos_enu_m[0:2] - self.hold_point[0:2]))
+            hold_distance_m=float(np.linalg.norm(est.pos_enu_m - self.hold_point))
             if est is not None and self.hold_point is not None and self.fsm.state is FlightState.HOVER else math.inf)
         prev_state = self.fsm.state
         if prev_state in (FlightState.IDLE, FlightState.ARMING) and est is not None:

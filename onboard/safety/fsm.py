@@ -21,7 +21,7 @@ autopilot request to make (arm, take off, land). Failsafes, with defaults from :
 | restarted while airborne in GUIDED | at start | HOVER: hold position where it is |
 
 After take-off the vehicle hovers at the take-off point (above where it stood, at the take-off height) until it
-is slower than ``takeoff_settle_speed_m_s`` and horizontally within ``takeoff_settle_distance_m`` of it (null:
+is slower than ``takeoff_settle_speed_m_s`` and within ``takeoff_settle_distance_m`` of it (null:
 speed alone; at most ``takeoff_settle_timeout_s``) before it flies a goal: a task starts from rest, as the
 thesis' do, not from the take-off's climb nor from wherever the wind drifted the climb.
 """
@@ -98,8 +98,9 @@ class FailsafeConfig(StrictModel):
         0.1, ge=0, description="after take-off the vehicle hovers at the take-off point until slower than this "
                                "before it flies a goal: a task starts from rest, as the thesis' tasks do [m/s]")
     takeoff_settle_distance_m: float | None = Field(
-        0.05, gt=0, description="... and horizontally within this distance of the take-off point (a wind drifts "
-        "the autopilot's climb: 0.67 m/s left the vehicle 16 cm downwind) [m]; null: speed alone. With the "
+        0.05, gt=0, description="... and within this distance of the hover point, the take-off point at the take-off "
+        "height (a wind drifts the autopilot's climb: 0.67 m/s left the vehicle 16 cm downwind; the climb overshoots: "
+        "at rest at its top, 10 cm high) [m]; null: speed alone. With the "
         "bench-matched estimator (estimator: default) the hover flies back at ~6 cm/s in a wind (its velocity "
         "estimate lags the wind's drift) and waits out the timeout; with the flown one (kinematic) it settles "
         "(README, table4)")
@@ -123,7 +124,7 @@ class Inputs:
     battery_low: bool = False
     command: Command | None = None
     speed_m_s: float = 0.0            # the estimate's quadrotor speed (take-off settling) [m/s]
-    hold_distance_m: float = 0.0      # the estimate's horizontal distance from where it hovers (take-off settling) [m]
+    hold_distance_m: float = 0.0      # the estimate's distance from where it hovers (take-off settling) [m]
 
 
 @dataclass(frozen=True)

@@ -104,11 +104,13 @@ def _velocity_bias(run: Path) -> np.ndarray:
 
 
 def test_a_filter_whose_positions_follow_their_velocities_is_not_biased_by_wind(tmp_path: Path) -> None:
-    """0.3 m/s of steady wind against the simple task's flight, no other error."""
+    """0.3 m/s of steady wind against the simple task's flight, no other error. The task starts once the hover is
+    at rest, wherever the wind took it (the settle distance off), so both filters start it alike: with the distance
+    the bench-matched filter's hover waits longer, and its force state converges meanwhile."""
     bias = {}
     for est in ("default", "kinematic"):
         _fly(tmp_path, est, duration_s=8.0, fidelity={"wind_mean_enu_m_s": [-0.3, 0.0, 0.0]},
-             onboard={"estimator": est})
+             onboard={"estimator": est}, failsafe={"takeoff_settle_distance_m": None})
         bias[est] = _velocity_bias(tmp_path / est)
     # measured: default +0.059 m/s in x (the wind's force state converges in ~2 s; its positions meanwhile move
     # with the measurements), kinematic +0.007 m/s; time to the goal 2.69 / 2.62 s
