@@ -10,7 +10,7 @@ Example (every key optional)::
     rate_hz: 20                         # control loop rate (1 / planner dt)
     planner: default                    # configs/planner/<name>.yaml or a path
     planner_overrides: {horizon: 18}    # PlannerConfig fields changed for this run
-    estimator: kinematic                # configs/estimator/<name>.yaml or a path (default: the bench-matched one)
+    estimator: kinematic                # configs/estimator/<name>.yaml or a path (`default`: the bench-matched one)
     failsafe: {mocap_hold_after_s: 0.2} # onboard.safety.fsm.FailsafeConfig
     guided_mode: GUIDED                 # or GUIDED_NOGPS
     forward_mocap_hz: 40                # VISION_POSITION_ESTIMATE to the autopilot's EKF (0: off)

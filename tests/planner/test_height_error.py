@@ -2,8 +2,9 @@
 eq 28 divides the terminal distance by the task's length squared, so near the end of a long task a height error is
 priced at almost nothing against the climb it takes to remove: on the mismatched plant a plan that had climbed
 0.46 m near the goal sank back at ~6 cm/s (the slalom, seed 2: 12.97 s to the goal against 5.7-5.9 s for the
-other seeds). Two remedies (ours): ``nav_height_length_m`` divides the height error by at most that length, so
-it is priced without making a climb cheaper; ``weights.climb_input`` (opt-in) makes the climb cheaper."""
+other seeds). Two remedies (ours): ``nav_height_length_m`` (1 m by default since session 19) divides the height
+error by at most that length, so it is priced without making a climb cheaper; ``weights.climb_input`` (opt-in)
+makes the climb cheaper."""
 
 from __future__ import annotations
 

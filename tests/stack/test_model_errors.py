@@ -4,11 +4,11 @@
   sent lead to by the time the new one acts. Table IV's simple task with a 0.25 s lag in the simulated vehicle
   (at 0.2 s the globalised RTI nearly copes without it: 4.8 s blind, 3.3 s told; at 0.1 s 3.1 / 3.2 s).
 * A steady external force (wind): the estimator's force states hand it to the planner's model
-  (``onboard.use_disturbance_estimate``), so the vehicle settles on the goal instead of short of it; and, with
+  (``onboard.use_disturbance_estimate``), so the vehicle settles on the goal instead of short of it; and, by
   ``failsafe.takeoff_settle_distance_m``, the task starts over its take-off point, not where the wind drifted
   the autopilot's climb.
 * A filter that lets its positions wander (estimator ``q_config_diag``): with wind, default.yaml's velocity
-  lags the vehicle's; ``kinematic.yaml`` (positions' process noise 1e-6, opt-in) keeps it on the truth.
+  lags the vehicle's; ``kinematic.yaml`` (positions' process noise 1e-6, the flown default) keeps it on the truth.
 * Commands it does not know: while the autopilot flies its own take-off, the estimator's input model is told
   the climb rate it sees (not a zero command), so the planner that takes over knows the climb is the
   autopilot's and does not brake it into a sink.
@@ -54,23 +54,24 @@ def test_a_steady_wind_is_estimated_and_planned_against(tmp_path: Path) -> None:
     offset = {}
     for use in (True, False):
         m = _fly(tmp_path, f"wind_{use}", hold_s=16.0, fidelity={"wind_mean_enu_m_s": [-0.6, 0.3, 0.0]},
-                 duration_s=16.0, onboard={"use_disturbance_estimate": use},
-                 failsafe={"takeoff_settle_distance_m": 0.05})
+                 duration_s=16.0, onboard={"use_disturbance_estimate": use})
         traj = json.loads((tmp_path / f"wind_{use}" / "truth.json").read_text())["trajectory"]
         if use:  # the wind drifts the autopilot's climb; the hover after it flies back over the take-off point
-            # (the default waits for rest alone: opt-in takeoff_settle_distance_m, here 5 cm)
+            # (takeoff_settle_distance_m, 5 cm by default)
             start = next(r for r in traj if r["t_s"] >= m["mission_start_s"])["pos_enu_m"]
             drift = float(np.linalg.norm(np.subtract(start[:2], load_scenario("simple_task").start_enu_m[:2])))
-            # measured: 0.079 m (the hover's 3 s timeout); hovering where the take-off ended, 0.158 m
+            # measured: 0.035 m, settled 2.85 s into the flight (session 18, the bench-matched estimator: 0.079 m at
+            # the hover's 3 s timeout; hovering where the take-off ended, 0.158 m)
             assert drift < 0.1, drift
         end = traj[-1]["t_s"]
         late = np.array([r["pos_enu_m"] for r in traj if r["t_s"] > end - 2.0])
         offset[use] = float(np.mean(np.linalg.norm(late - np.asarray(m["goal_enu_m"]), axis=1)))
     # without the estimate the model has no wind and the vehicle settles short of the goal
     assert offset[False] > 0.1
-    # with it, within 6 cm and at most half as far: the residual (measured 4.3-5.1 cm) is the optimum of
-    # eq 28 against eq 32, not an estimation error: the ~2 deg of tilt the wind needs cost w_in |u|^2 N
-    # ~ 2.6e-4 over the horizon, comparable with a 4.5 cm terminal offset normalised by the 3 m task
+    # with it, within 6 cm and at most half as far: measured 1.0 cm with the defaults (session 19). With eq 28's
+    # height error over the 3 m task and the bench-matched estimator it was 4.3-5.1 cm, the optimum of eq 28 against
+    # eq 32, not an estimation error: the ~2 deg of tilt the wind needs cost w_in |u|^2 N ~ 2.6e-4 over the
+    # horizon, comparable with a 4.5 cm terminal offset normalised by the 3 m task
     assert offset[True] < 0.06 and offset[True] < 0.5 * offset[False], offset
 
 
