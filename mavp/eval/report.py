@@ -77,7 +77,24 @@ def _study_v_a2(groups: list[Group], out: Path, wall: float | None) -> tuple[str
                           wall <= thesis.MOVERS8_WALL_LIMIT_S))
     text.append("Thesis (Fig. 9): no violations over 16 runs per n_o; solve time rises with n_o; one deadlock "
                 "outlier at 6.")
+    text.append(_goal_reach(groups))
     return "\n\n".join(text), vs
+
+
+def _goal_reach(groups: Sequence[Group]) -> str:
+    """How many runs of each n_o reached the goal, beside the thesis' Fig. 9 (every run did), and where fewer did."""
+    parts = []
+    for variant in ("nominal", "mismatch"):
+        gs = [g for g in groups if g.variant == variant]
+        if gs:
+            parts.append(f"{variant} " + ", ".join(f"{g.count('reached_goal')}/{g.n} at n_o = {g.values.get('n_o')}"
+                                                   for g in gs))
+    short = [f"n_o = {g.values.get('n_o')} ({g.variant})" for g in groups if g.count("reached_goal") < g.n]
+    verdict = ("Fewer than the thesis' at " + ", ".join(short) + " (the thesis gives neither its movers' size nor "
+               "what they do at the walls; ours: configs/scenarios/many_movers.yaml)."
+               if short else "As in the thesis.")
+    return ("Runs that reached the goal (stayed within 0.2 m of it to the run's end; thesis, Fig. 9: every run, one "
+            "late after a temporary deadlock): " + "; ".join(parts) + ". " + verdict)
 
 
 NMPC_METHODS = ("nmpc", "nmpc_climb", "nmpc_literal", "nmpc_flight")   # table4's NMPC (configs/campaigns/table4.yaml):

@@ -76,6 +76,17 @@ def test_the_timing_target_is_judged_on_a_16_run_8_mover_campaign_only(tmp_path:
         assert timing == []
 
 
+def test_movers_report_counts_the_runs_that_reached_the_goal_beside_the_thesis(tmp_path: Path) -> None:
+    camp = load_model(Campaign, {"name": "m", "study": "V-A2", "scenario": "many_movers", "seeds": 2,
+                                 "axes": [{"name": "n_o", "path": "random_obstacles.count", "values": [2, 8]}]})
+    for seed in range(2):
+        _write_run(tmp_path, "n_o=2", {"n_o": 2}, "nominal", seed, 6.0)
+        _write_run(tmp_path, "n_o=8", {"n_o": 8}, "nominal", seed, 9.0 if seed == 0 else None)
+    report = write_campaign_report(camp, tmp_path).read_text()
+    assert "nominal 2/2 at n_o = 2, 1/2 at n_o = 8." in report
+    assert "Fewer than the thesis' at n_o = 8 (nominal) (" in report
+
+
 def test_table4_report_puts_the_thesis_time_beside_ours_and_checks_the_ordering(tmp_path: Path) -> None:
     camp = load_model(Campaign, {"name": "t4", "study": "V-B", "scenario": "simple_task", "seeds": 1, "axes": [
         {"name": "task", "path": "scenario", "values": ["simple_task"]},
