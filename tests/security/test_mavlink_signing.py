@@ -127,11 +127,17 @@ def test_signed_bridge_refuses_unsigned_wrong_key_and_replayed_commands_and_acce
 def test_onboard_session_with_the_key_commands_the_signed_bridge_and_one_without_is_refused(tmp_path):
     key = secrets.token_bytes(32)
     with SignedBridge(tmp_path, key, client_key=None) as b:
-        with VehicleSession(f"udpin://127.0.0.1:{b.port}", signing_key=key) as s:
+        s = VehicleSession(f"udpin://127.0.0.1:{b.port}", signing_key=key)
+        # the bridge process starts beside this test: on a loaded machine its first HEARTBEAT took longer than
+        # the session's default 10 s wait (the other clients here wait 30 s too)
+        s.open(timeout_s=30.0)
+        try:
             assert s.set_mode(CopterMode.GUIDED) == CommandResult.ACCEPTED
             assert s.arm() == CommandResult.ACCEPTED
             assert s.read_param("WPNAV_SPEED_UP") > 0
             assert s.disarm() == CommandResult.ACCEPTED
+        finally:
+            s.close()
         assert s.rx_errors == 0, "every frame the bridge sent passed the session's signature check"
         with VehicleSession(f"udpin://127.0.0.1:{b.port}") as plain:   # hears the bridge, cannot command it
             assert plain.arm(timeout_s=1.5) == CommandResult.TIMEOUT
