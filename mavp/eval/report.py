@@ -71,7 +71,8 @@ def _study_v_a2(groups: list[Group], out: Path, wall: float | None) -> tuple[str
     vs = _no_violation(groups, "2..8 random movers")
     n8 = [g for g in groups if g.values.get("n_o") == 8]
     runs8 = sum(g.n for g in n8)
-    if wall is not None and runs8 >= thesis.MOVERS8_RUNS:  # the target is about that campaign, not a part of one
+    # the target is about that campaign: not a part of one, nor one that also flies other counts (its wall time)
+    if wall is not None and runs8 >= thesis.MOVERS8_RUNS and runs8 == sum(g.n for g in groups):
         vs.append(Verdict(f"the {runs8}-run 8-obstacle campaign under {thesis.MOVERS8_WALL_LIMIT_S / 60:.0f} min",
                           f"{wall / 60:.1f} min (whole campaign's wall time, 2 jobs)",
                           wall <= thesis.MOVERS8_WALL_LIMIT_S))

@@ -61,19 +61,21 @@ def test_head_on_report_flags_a_collision_at_n_at_least_14_and_not_at_10(tmp_pat
     assert "NOT met" in report and (tmp_path / "fig7_nominal.png").stat().st_size > 1000
 
 
-@pytest.mark.parametrize("runs", [16, 6])
-def test_the_timing_target_is_judged_on_a_16_run_8_mover_campaign_only(tmp_path: Path, runs: int) -> None:
+@pytest.mark.parametrize(("runs", "counts"), [(16, [8]), (6, [8]), (16, [2, 8])])
+def test_the_timing_target_is_judged_on_a_16_run_8_mover_campaign_only(tmp_path: Path, runs: int,
+                                                                      counts: list[int]) -> None:
     camp = load_model(Campaign, {"name": "m", "study": "V-A2", "scenario": "many_movers", "seeds": runs,
-                                 "axes": [{"name": "n_o", "path": "random_obstacles.count", "values": [8]}]})
-    for seed in range(runs):
-        _write_run(tmp_path, "n_o=8", {"n_o": 8}, "mismatch", seed, 9.0)
+                                 "axes": [{"name": "n_o", "path": "random_obstacles.count", "values": counts}]})
+    for n_o in counts:
+        for seed in range(runs):
+            _write_run(tmp_path, f"n_o={n_o}", {"n_o": n_o}, "mismatch", seed, 9.0)
     (tmp_path / "wall_times.json").write_text(json.dumps([{"runs": runs, "flown": runs, "wall_s": 420.0}]))
     write_campaign_report(camp, tmp_path)
     timing = [v for v in json.loads((tmp_path / "summary.json").read_text())["verdicts"] if "min" in v["target"]]
-    if runs == 16:
+    if runs == 16 and counts == [8]:
         assert [(v["met"], v["ours"].split(" (")[0]) for v in timing] == [(True, "7.0 min")]
-    else:   # a 6-run part of a larger sweep says nothing about the 16-run campaign's time
-        assert timing == []
+    else:   # a 6-run part of a larger sweep, or a sweep that also flies 2 movers, says nothing about the 16-run
+        assert timing == []  # campaign's time
 
 
 def test_movers_report_counts_the_runs_that_reached_the_goal_beside_the_thesis(tmp_path: Path) -> None:
