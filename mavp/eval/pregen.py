@@ -1,13 +1,13 @@
 """Table IV's pre-generated baseline (article V-B), flown in-process on the simulator's plant.
 
 The thesis' "pre-generated" method solves the whole task offline once (our optimiser with N = 200, here
-:func:`onboard.planner.baselines.pregenerate`: converged IPOPT, eq 28 also as a stage cost) and then
-"simply tracks it". The tracker (:class:`~onboard.planner.baselines.PregeneratedTracker`, a time-varying
-LQR along the plan) runs at the scenario's control rate on the plant's true state, so no estimator or link
-is involved: its inputs go straight into :class:`sim_bridge.plant.Plant` (the same plant ``mavp sim``
-flies, with the run's variant: under ``mismatch`` the parameter errors, 50 ms lag and wind act on it). Each run writes
-``runs/<case with method=pregenerated>/<variant>/seedNN/{run,metrics,eval}.json`` in the layout of the
-other runs (``metrics.json`` carries ``offline_s``), so the aggregation treats it like any other method.
+:func:`onboard.planner.baselines.pregenerate`: converged IPOPT, eq 28 also as a stage cost) and then "simply tracks
+it". The tracker (:class:`~onboard.planner.baselines.PregeneratedTracker`, a time-varying LQR along the plan) runs
+at the scenario's control rate on the plant's true state, so no estimator or link is involved: its inputs go
+straight into :class:`sim_bridge.plant.Plant` (the same plant ``mavp sim`` flies, with the run's variant: under
+``mismatch`` the parameter errors, 50 ms lag and wind act on it). Each run writes ``runs/<case with
+method=pregenerated>/<variant>/seedNN/{run,metrics,eval}.json`` in the layout of the other runs (``metrics.json``
+carries ``offline_s`` and, of it, ``offline_build_s``), so the aggregation treats it like any other method.
 """
 
 from __future__ import annotations
@@ -98,7 +98,8 @@ def fly_pregenerated(sc: Scenario, seed: int) -> tuple[dict[str, Any], dict[str,
         "workspace_breaches": cl["workspace_breach_count"], "planner": {"status": tracker.plan.status.name,
                                                                         "failures": 0},
         "loop": {}, "mission_start_s": 0.0, "mission_end_s": float(t[-1]), "goal_enu_m": list(goal),
-        "offline_s": tracker.offline_s, "plan_status": tracker.plan.status.name, "method": "pregenerated",
+        "offline_s": tracker.offline_s, "offline_build_s": tracker.offline_build_s,
+        "plan_status": tracker.plan.status.name, "method": "pregenerated",
     }
     return metrics, truth
 

@@ -112,11 +112,12 @@ def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
         label = method if method is not None else ", ".join(  # another axis (mismatch_effects: effect=no_wind)
             f"{k}={v}" for k, v in g.values.items() if k not in ("task", "method") and v is not None) or None
         off = [float(r["offline_s"]) for r in g.rows if r.get("offline_s") is not None]
+        build = [float(r["offline_build_s"]) for r in g.rows if r.get("offline_build_s") is not None]
         ttg = g.mean("time_to_goal_s")
         off_mean = sum(off) / len(off) if off else None
         rows.append({"task": task, "method": label, "variant": g.variant, "runs": g.n,
                      "reached": g.count("reached_goal"),
-                     "offline": off_mean, "ttg": ttg,
+                     "offline": off_mean, "offline_build": sum(build) / len(build) if build else None, "ttg": ttg,
                      "total": (ttg or 0.0) + (off_mean or 0.0) if ttg is not None else None,
                      "th_off": th.get("offline_s"), "th_ttg": th.get("time_to_goal_s"),
                      "collided": sum(collided(r) for r in g.rows)})
@@ -141,7 +142,8 @@ def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
                 vs.append(Verdict(f"baselines reproduced, {task} ({variant})", "pre-generated not run", None))
     table = markdown_table(rows, (("task", "task"), ("method", "method"), ("variant", "plant"), ("runs", "runs"),
                                   ("reached", "reached"), ("collided", "runs w/ collision"),
-                                  ("offline", "off-line [s]"), ("ttg", "time-to-goal [s]"), ("total", "total [s]"),
+                                  ("offline", "off-line [s]"), ("offline_build", "of it, building the NLP [s]"),
+                                  ("ttg", "time-to-goal [s]"), ("total", "total [s]"),
                                   ("th_off", "thesis off-line [s]"), ("th_ttg", "thesis time-to-goal [s]")))
     return "### Table IV, rerun\n\n" + table, vs
 
@@ -294,11 +296,11 @@ def write_campaign_report(camp: Campaign, out: Path) -> Path:
     axis_names = [a.name for a in camp.axes]
     if camp.study == "V-B" and "method" not in axis_names:
         axis_names.append("method")
-    for r in rows:  # pre-generated rows carry offline_s in metrics.json
+    for r in rows:  # pre-generated rows carry offline_s (and, of it, offline_build_s) in metrics.json
         if r.get("method") == "pregenerated":
             m = json.loads((out / "runs" / r["case"] / r["variant"] / f"seed{int(r['seed']):02d}" /
                             "metrics.json").read_text())
-            r["offline_s"] = m.get("offline_s")
+            r["offline_s"], r["offline_build_s"] = m.get("offline_s"), m.get("offline_build_s")
     groups = group_rows(rows, axis_names)
     walls = json.loads((out / "wall_times.json").read_text()) if (out / "wall_times.json").exists() else []
     wall = sum(w["wall_s"] for w in walls) if walls else None

@@ -66,6 +66,7 @@ class PregeneratedTracker:
     plan: PlanResult
     dt_s: float
     offline_s: float
+    offline_build_s: float | None = None  # of offline_s: building the NLP (a first build compiles its derivatives)
     gains: np.ndarray | None = None       # (N + 1, 3, 16): stage k's K, the last one the plan's end
     u_lb: np.ndarray | None = None
     u_ub: np.ndarray | None = None
@@ -142,7 +143,9 @@ def pregenerate(config: PlannerConfig, vehicle: VehicleParams, x0: np.ndarray, g
     ``config`` is the NMPC's; ``warm_start`` seeds the offline solve with the NMPC's closed-loop flight on
     the planner's model (else: hover, zero inputs). The detection range is lifted for the offline solve (the
     plan sees every obstacle from the start). ``offline_s`` includes the guess's flight and building the
-    NLP, as the thesis' "off-line computation" includes its set-up.
+    NLP, as the thesis' "off-line computation" includes its set-up; ``offline_build_s`` is that build alone. The
+    first build on a machine also compiles the NLP's stage derivatives (gcc, :mod:`onboard.planner.nlp_derivatives`;
+    about 15 s, then cached on disk for every task and horizon).
     """
     t0 = time.perf_counter()
     cfg = pregenerated_config(config, horizon, navigation_stage)
@@ -152,9 +155,11 @@ def pregenerate(config: PlannerConfig, vehicle: VehicleParams, x0: np.ndarray, g
                                  "slots": max(1, len(obstacles))},
                       deadlock={**cfg.deadlock.model_dump(), "enabled": False})
     planner = Planner(cfg, vehicle, progress=False)
+    t_build = time.perf_counter() - t0
     if warm_start:
         planner.seed_trajectory(*nmpc_flight(config, vehicle, x0, goal_enu_m, obstacles, horizon))
     plan = planner.solve(x0, goal_enu_m, obstacles)
     gains = tracking_gains(planner, plan)
-    return PregeneratedTracker(plan=plan, dt_s=cfg.dt_s, offline_s=time.perf_counter() - t0, gains=gains,
+    return PregeneratedTracker(plan=plan, dt_s=cfg.dt_s, offline_s=time.perf_counter() - t0, offline_build_s=t_build,
+                               gains=gains,
                                u_lb=planner.problem.u_lb.copy(), u_ub=planner.problem.u_ub.copy())

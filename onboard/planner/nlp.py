@@ -8,6 +8,8 @@ Constraints per stage k = 0..N-1: the RK2 defect x_{k+1} - F(x_k, u_k) = 0 (eq 3
 constraints g(x_{k+1}, s_{k+1}) in [g_lb, g_ub] (eq 37-39). Bounds (eq 35-36) are variable bounds.
 x_0, the stage parameters P and the vehicle vector enter as NLP parameters, so one build serves every
 solve. Warm start: the shifted previous primal and dual solution (IPOPT's warm_start_init_point).
+IPOPT gets the constraints' Jacobian and the Lagrangian's exact Hessian assembled stage by stage
+(:mod:`onboard.planner.nlp_derivatives`), not casadi's differentiation of the whole N-stage graph.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 from onboard.model.layout import NU, NX
 from onboard.model.params import N_PARAMS
 from onboard.planner.base import Iterate, RawOutcome
+from onboard.planner.nlp_derivatives import nlp_derivatives
 from onboard.planner.problem import FREE_STAGES, NS, PlannerProblem
 
 _OK = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
@@ -62,26 +65,34 @@ class _Deadline(ca.Callback):
         return [1 if self.deadline is not None and time.perf_counter() > self.deadline else 0]
 
 
+def nlp_expressions(pr: PlannerProblem) -> dict[str, ca.SX]:
+    """The NLP as ``ca.nlpsol`` takes it: x = z (module docstring), p = [x_0; vec(P); pv], f, g."""
+    N, nz = pr.N, NU + NX + NS
+    z = ca.SX.sym("z", nz * N)
+    x0 = ca.SX.sym("x0", NX)
+    P = ca.SX.sym("P", pr.np, N + 1)
+    pv = ca.SX.sym("pv", N_PARAMS)
+    Z = ca.reshape(z, nz, N)
+    U, X1, S1 = Z[0:NU, :], Z[NU:NU + NX, :], Z[NU + NX:, :]
+    X = ca.horzcat(x0, X1)
+    J = pr.objective(X, U, ca.horzcat(ca.SX.zeros(NS, 1), S1), P, pv)
+    Fk = pr.dynamics.map(N)(X[:, :N], U, P[:, :N], pv)
+    Gk = pr.path_constraints.map(N)(X1, S1, P[:, 1:], pv)
+    g = ca.reshape(ca.vertcat(X1 - Fk, Gk), -1, 1)
+    return {"x": z, "p": ca.vertcat(x0, ca.vec(P), pv), "f": J, "g": g}
+
+
 class IpoptMethod:
     """Fully converged IPOPT on the multiple-shooting NLP (the reference the fast method is judged by)."""
 
     name = "ipopt"
 
-    def __init__(self, problem: PlannerProblem) -> None:
+    def __init__(self, problem: PlannerProblem, progress: bool = True) -> None:
         self.problem = pr = problem
         N, nz = pr.N, NU + NX + NS
         self.nz = nz
-        z = ca.SX.sym("z", nz * N)
-        x0 = ca.SX.sym("x0", NX)
-        P = ca.SX.sym("P", pr.np, N + 1)
-        pv = ca.SX.sym("pv", N_PARAMS)
-        Z = ca.reshape(z, nz, N)
-        U, X1, S1 = Z[0:NU, :], Z[NU:NU + NX, :], Z[NU + NX:, :]
-        X = ca.horzcat(x0, X1)
-        J = pr.objective(X, U, ca.horzcat(ca.SX.zeros(NS, 1), S1), P, pv)
-        Fk = pr.dynamics.map(N)(X[:, :N], U, P[:, :N], pv)
-        Gk = pr.path_constraints.map(N)(X1, S1, P[:, 1:], pv)
-        g = ca.reshape(ca.vertcat(X1 - Fk, Gk), -1, 1)
+        nlp = nlp_expressions(pr)
+        z, g = nlp["x"], nlp["g"]
         self.ng = NX + pr.ng
         sol = pr.config.solver
         opts = {
@@ -96,7 +107,8 @@ class IpoptMethod:
         }
         self._deadline = _Deadline(z.numel(), g.numel())
         opts["iteration_callback"] = self._deadline
-        nlp = {"x": z, "p": ca.vertcat(x0, ca.vec(P), pv), "f": J, "g": g}
+        # exact derivatives stage by stage (casadi's default differentiates the whole N-stage graph)
+        opts["jac_g"], opts["hess_lag"] = nlp_derivatives(pr, progress)
         self.solver = ca.nlpsol("mavp_planner_ipopt", "ipopt", nlp, opts)
         lbz = np.concatenate([pr.u_lb, pr.x_lb, np.zeros(NS)])
         ubz = np.concatenate([pr.u_ub, pr.x_ub, np.full(NS, np.inf)])

@@ -58,7 +58,7 @@ def make_method(problem: PlannerProblem, method: SolverMethod | str | None = Non
     m = SolverMethod(method) if method is not None else problem.config.solver.method
     if m is SolverMethod.RTI:
         return RtiMethod(problem, progress=progress)
-    return IpoptMethod(problem)
+    return IpoptMethod(problem, progress=progress)
 
 
 def _vec(v: Sequence[float] | np.ndarray, n: int, what: str) -> np.ndarray:
