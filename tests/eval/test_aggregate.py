@@ -97,13 +97,14 @@ def test_table4_report_puts_the_thesis_time_beside_ours_and_checks_the_ordering(
     _write_run(tmp_path, "task=simple_task,method=minimal_swing", {"task": "simple_task", "method": "minimal_swing"},
                "nominal", 0, 6.0)
     _write_run(tmp_path, "task=simple_task,method=pregenerated", {"task": "simple_task", "method": "pregenerated"},
-               "nominal", 0, 2.2, extra={"offline_s": 3.0})
+               "nominal", 0, 2.2, extra={"offline_s": 3.0, "offline_build_s": 1.25})
     write_campaign_report(camp, tmp_path)
     verdicts = {v["target"]: v for v in json.loads((tmp_path / "summary.json").read_text())["verdicts"]}
     assert verdicts["Table IV NMPC simple_task (nominal) <= 2.65 s"]["met"] is True
     order = next(v for k, v in verdicts.items() if k.startswith("baselines reproduced, simple_task (nominal)"))
     assert order["met"] is True and order["ours"] == "2.20 / 2.50 / 6.00 s"
-    assert "| simple_task | pregenerated | nominal | 1 | 1 | 0 | 3.00 | 2.20 | 5.20 | 2.91 | 2.25 |" in \
+    # off-line, of it the NLP's build, time-to-goal, total, then the thesis' off-line and time-to-goal
+    assert "| simple_task | pregenerated | nominal | 1 | 1 | 0 | 3.00 | 1.25 | 2.20 | 5.20 | 2.91 | 2.25 |" in \
         (tmp_path / "report.md").read_text()
 
 
@@ -158,7 +159,7 @@ def test_table4_report_labels_rows_by_another_axis_without_a_method(tmp_path: Pa
                    "mismatch", 0, ttg)
     write_campaign_report(camp, tmp_path)
     text = (tmp_path / "report.md").read_text()
-    assert "| simple_task | effect=no_wind | mismatch | 1 | 1 | 0 | — | 2.60 |" in text, text
+    assert "| simple_task | effect=no_wind | mismatch | 1 | 1 | 0 | — | — | 2.60 |" in text, text
 
 
 def test_agile_report_counts_missing_passes_as_failures(tmp_path: Path) -> None:
