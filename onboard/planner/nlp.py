@@ -8,8 +8,10 @@ Constraints per stage k = 0..N-1: the RK2 defect x_{k+1} - F(x_k, u_k) = 0 (eq 3
 constraints g(x_{k+1}, s_{k+1}) in [g_lb, g_ub] (eq 37-39). Bounds (eq 35-36) are variable bounds.
 x_0, the stage parameters P and the vehicle vector enter as NLP parameters, so one build serves every
 solve. Warm start: the shifted previous primal and dual solution (IPOPT's warm_start_init_point).
-IPOPT gets the constraints' Jacobian and the Lagrangian's exact Hessian assembled stage by stage
-(:mod:`onboard.planner.nlp_derivatives`), not casadi's differentiation of the whole N-stage graph.
+The objective and constraints are MX calls of the mapped stage functions (quick to build: 0.3 s at N = 200
+against 1.3 s for one SX graph), and IPOPT gets the constraints' Jacobian and the Lagrangian's exact Hessian
+assembled stage by stage (:mod:`onboard.planner.nlp_derivatives`), not casadi's differentiation of the whole
+graph (of the MX graph its Hessian is NaN: the square roots of zero weights).
 """
 
 from __future__ import annotations
@@ -65,17 +67,18 @@ class _Deadline(ca.Callback):
         return [1 if self.deadline is not None and time.perf_counter() > self.deadline else 0]
 
 
-def nlp_expressions(pr: PlannerProblem) -> dict[str, ca.SX]:
-    """The NLP as ``ca.nlpsol`` takes it: x = z (module docstring), p = [x_0; vec(P); pv], f, g."""
+def nlp_expressions(pr: PlannerProblem, sym: type = ca.SX) -> dict[str, ca.SX | ca.MX]:
+    """The NLP as ``ca.nlpsol`` takes it: x = z (module docstring), p = [x_0; vec(P); pv], f, g; in ``sym``
+    (ca.SX: one expression graph; ca.MX: calls of the mapped stage functions, quick to build)."""
     N, nz = pr.N, NU + NX + NS
-    z = ca.SX.sym("z", nz * N)
-    x0 = ca.SX.sym("x0", NX)
-    P = ca.SX.sym("P", pr.np, N + 1)
-    pv = ca.SX.sym("pv", N_PARAMS)
+    z = sym.sym("z", nz * N)
+    x0 = sym.sym("x0", NX)
+    P = sym.sym("P", pr.np, N + 1)
+    pv = sym.sym("pv", N_PARAMS)
     Z = ca.reshape(z, nz, N)
     U, X1, S1 = Z[0:NU, :], Z[NU:NU + NX, :], Z[NU + NX:, :]
     X = ca.horzcat(x0, X1)
-    J = pr.objective(X, U, ca.horzcat(ca.SX.zeros(NS, 1), S1), P, pv)
+    J = pr.objective(X, U, ca.horzcat(sym.zeros(NS, 1), S1), P, pv)
     Fk = pr.dynamics.map(N)(X[:, :N], U, P[:, :N], pv)
     Gk = pr.path_constraints.map(N)(X1, S1, P[:, 1:], pv)
     g = ca.reshape(ca.vertcat(X1 - Fk, Gk), -1, 1)
@@ -91,7 +94,7 @@ class IpoptMethod:
         self.problem = pr = problem
         N, nz = pr.N, NU + NX + NS
         self.nz = nz
-        nlp = nlp_expressions(pr)
+        nlp = nlp_expressions(pr, ca.MX)
         z, g = nlp["x"], nlp["g"]
         self.ng = NX + pr.ng
         sol = pr.config.solver

@@ -62,6 +62,10 @@ def test_ipopt_converges_to_the_same_plan_with_casadis_own_derivatives(small_con
     ours = Planner(cfg, vehicle).solve(x0, goal, people)
     import onboard.planner.nlp as nlp_module
 
+    real_expressions = nlp_module.nlp_expressions
+    # casadi's own derivatives of the whole graph need the SX graph: of the MX one (calls of the stage functions)
+    # its Hessian is NaN (the square roots of zero weights)
+    monkeypatch.setattr(nlp_module, "nlp_expressions", lambda pr, sym=ca.SX: real_expressions(pr, ca.SX))
     monkeypatch.setattr(nlp_module, "nlp_derivatives", lambda pr, progress: (None, None))
     real_nlpsol = ca.nlpsol
 
