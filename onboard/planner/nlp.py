@@ -67,7 +67,7 @@ class _Deadline(ca.Callback):
         return [1 if self.deadline is not None and time.perf_counter() > self.deadline else 0]
 
 
-def nlp_expressions(pr: PlannerProblem, sym: type = ca.SX) -> dict[str, ca.SX | ca.MX]:
+def nlp_expressions(pr: PlannerProblem, sym: type[ca.SX] | type[ca.MX] = ca.SX) -> dict[str, ca.SX | ca.MX]:
     """The NLP as ``ca.nlpsol`` takes it: x = z (module docstring), p = [x_0; vec(P); pv], f, g; in ``sym``
     (ca.SX: one expression graph; ca.MX: calls of the mapped stage functions, quick to build)."""
     N, nz = pr.N, NU + NX + NS
