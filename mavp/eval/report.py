@@ -121,6 +121,10 @@ def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
                      "total": (ttg or 0.0) + (off_mean or 0.0) if ttg is not None else None,
                      "th_off": th.get("offline_s"), "th_ttg": th.get("time_to_goal_s"),
                      "collided": sum(collided(r) for r in g.rows)})
+        if method == "pregenerated" and th.get("offline_s") is not None and off_mean is not None:
+            built = f", of it building the NLP {fmt(rows[-1]['offline_build'])} s" if build else ""
+            vs.append(Verdict(f"Table IV pre-generated {task} ({g.variant}): off-line <= {th['offline_s']} s",
+                              f"{fmt(off_mean)} s mean{built}", off_mean <= float(th["offline_s"])))
         if method in NMPC_METHODS and th:
             ok = ttg is not None and g.count("reached_goal") == g.n and ttg <= float(th["time_to_goal_s"])
             name = "NMPC" if method == "nmpc" else f"NMPC ({method})"

@@ -103,6 +103,8 @@ def test_table4_report_puts_the_thesis_time_beside_ours_and_checks_the_ordering(
     assert verdicts["Table IV NMPC simple_task (nominal) <= 2.65 s"]["met"] is True
     order = next(v for k, v in verdicts.items() if k.startswith("baselines reproduced, simple_task (nominal)"))
     assert order["met"] is True and order["ours"] == "2.20 / 2.50 / 6.00 s"
+    offline = verdicts["Table IV pre-generated simple_task (nominal): off-line <= 2.91 s"]
+    assert offline["met"] is False and offline["ours"] == "3.00 s mean, of it building the NLP 1.25 s"  # > 2.91
     # off-line, of it the NLP's build, time-to-goal, total, then the thesis' off-line and time-to-goal
     assert "| simple_task | pregenerated | nominal | 1 | 1 | 0 | 3.00 | 1.25 | 2.20 | 5.20 | 2.91 | 2.25 |" in \
         (tmp_path / "report.md").read_text()
