@@ -4,9 +4,10 @@ each plan's time to the goal; and how closely the tracker follows the seeded pla
 
     .venv/bin/python -m tools.pregen_offline simple_task|slalom_task [--cold]
 
-Measured (session 6, quiet): simple task 12.5 s off-line seeded against 37.8 s cold, both plans 2.1 s to the
-goal, the tracked flight within 2.4 mm of the plan; slalom 17.5 s seeded, 4.9 s to the goal, within 6.7 mm.
-(A cold slalom solve runs for minutes.)
+Measured (session 21, with the NLP's stage-wise derivatives, compiled and cached): simple task 2.7 s off-line
+seeded against 18.2 s cold, both plans 2.1 s to the goal, the tracked flight within 2.4 mm of the plan; slalom 5.9 s
+seeded, 4.95 s to the goal, within 6.8 mm. Session 6 (casadi's derivatives of the whole graph): 12.5 s seeded, 37.8 s
+cold, slalom 17.5 s. (A cold slalom solve runs for minutes.)
 """
 
 from __future__ import annotations
