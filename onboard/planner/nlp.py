@@ -111,7 +111,7 @@ class IpoptMethod:
         self._deadline = _Deadline(z.numel(), g.numel())
         opts["iteration_callback"] = self._deadline
         # exact derivatives stage by stage (casadi's default differentiates the whole N-stage graph)
-        opts["jac_g"], opts["hess_lag"] = nlp_derivatives(pr, progress)
+        opts["jac_g"], opts["hess_lag"] = nlp_derivatives(pr, nlp, progress)
         self.solver = ca.nlpsol("mavp_planner_ipopt", "ipopt", nlp, opts)
         lbz = np.concatenate([pr.u_lb, pr.x_lb, np.zeros(NS)])
         ubz = np.concatenate([pr.u_ub, pr.x_ub, np.full(NS, np.inf)])

@@ -82,40 +82,38 @@ def _compiled(pr: PlannerProblem, progress: bool) -> dict[str, ca.Function]:
     return dict(zip(names, out, strict=True))
 
 
-def _split(pr: PlannerProblem) -> tuple[ca.MX, ca.MX, dict[str, ca.MX]]:
-    """The symbols z and p = [x_0; vec(P); pv] of :class:`onboard.planner.nlp.IpoptMethod`'s NLP, and their parts."""
+def _parts(pr: PlannerProblem, z: ca.MX, par: ca.MX) -> dict[str, ca.MX]:
+    """The NLP's stage quantities, sliced from its symbols z and p = [x_0; vec(P); pv]."""
     N = pr.N
-    z = ca.MX.sym("x", NZ * N)
-    par = ca.MX.sym("p", NX + pr.np * (N + 1) + N_PARAMS)
     Z = ca.reshape(z, NZ, N)                      # column k: [u_k, x_{k+1}, s_{k+1}]
-    parts = {"x0": par[:NX], "P": ca.reshape(par[NX:NX + pr.np * (N + 1)], pr.np, N + 1),
-             "pv": par[NX + pr.np * (N + 1):], "U": Z[:NU, :], "X1": Z[NU:NU + NX, :], "S1": Z[NU + NX:, :]}
-    return z, par, parts
+    return {"x0": par[:NX], "P": ca.reshape(par[NX:NX + pr.np * (N + 1)], pr.np, N + 1),
+            "pv": par[NX + pr.np * (N + 1):], "U": Z[:NU, :], "X1": Z[NU:NU + NX, :], "S1": Z[NU + NX:, :]}
 
 
-def nlp_derivatives(pr: PlannerProblem, progress: bool = True) -> tuple[ca.Function, ca.Function]:
-    """(jac_g, hess_lag) for ``ca.nlpsol``'s options of those names:
+def nlp_derivatives(pr: PlannerProblem, nlp: dict[str, ca.MX],
+                    progress: bool = True) -> tuple[ca.Function, ca.Function]:
+    """(jac_g, hess_lag) for ``ca.nlpsol``'s options of those names, for the MX NLP ``nlp``
+    (:func:`onboard.planner.nlp.nlp_expressions` with ``ca.MX``):
 
     * ``jac_g(x, p) -> (g, jac_g_x)``: the constraints and their Jacobian in z;
     * ``hess_lag(x, p, lam_f, lam_g) -> hess_gamma_x_x``: the upper triangle of the Lagrangian's Hessian in z."""
     N, nb = pr.N, NX + pr.ng   # N >= 2 (the config's schema)
     fs = _compiled(pr, progress)
-    z, par, q = _split(pr)
+    z, par = nlp["x"], nlp["p"]
+    q = _parts(pr, z, par)
     x0, P, pv, U, X1, S1 = q["x0"], q["P"], q["pv"], q["U"], q["X1"], q["S1"]
-    X = ca.horzcat(x0, X1)
-    # constraints and their Jacobian
-    g = ca.vec(ca.vertcat(X1 - pr.dynamics.map(N)(X[:, :N], U, P[:, :N], pv),
-                          pr.path_constraints.map(N)(X1, S1, P[:, 1:], pv)))
+    # the constraints' Jacobian: block row k's stage Jacobian at its columns
+    width = NZ + NX + NS
     J0 = fs["j0"](x0, U[:, 0], X1[:, 0], S1[:, 0], P[:, 0], P[:, 1], pv)
     Jk = ca.horzsplit(fs["jk"].map(N - 1)(X1[:, :N - 1], U[:, 1:], X1[:, 1:], S1[:, 1:], P[:, 1:N], P[:, 2:], pv),
-                      NZ + NX + NS)
-    width = NZ + NX + NS
+                      width)
     rows = [ca.horzcat(J0, ca.MX(nb, NZ * N - NZ))]
     for k, Jb in enumerate(Jk, start=1):
         off = NU + (k - 1) * NZ
         rows.append(ca.horzcat(ca.MX(nb, off), Jb, ca.MX(nb, NZ * N - off - width)))
-    jac_g = ca.Function("mavp_planner_jac_g", [z, par], [g, ca.vertcat(*rows)], ["x", "p"], ["g", "jac_g_x"])
-    # the Lagrangian's Hessian
+    jac_g = ca.Function("mavp_planner_jac_g", [z, par], [nlp["g"], ca.vertcat(*rows)], ["x", "p"],
+                        ["g", "jac_g_x"])
+    # the Lagrangian's Hessian: block diagonal
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nb * N)
     Lg = ca.reshape(lam_g, nb, N)                  # column k: [mu_k, nu_k]
     mu, nu = Lg[:NX, :], Lg[NX:, :]
