@@ -18,6 +18,9 @@ def eval_campaign(
     jobs: Annotated[int, typer.Option(min=1, help="runs in parallel (each is three lock-stepped processes)")] = 2,
     seeds: Annotated[int | None, typer.Option(min=1, help="fly only the first SEEDS seeds of each case")] = None,
     report_only: Annotated[bool, typer.Option("--report-only", help="aggregate what is there, fly nothing")] = False,
+    rederive: Annotated[bool, typer.Option(
+        "--rederive", help="first recompute each finished run's eval.json from its truth.json (figures that a "
+        "newer mavp derives)")] = False,
     pregenerated: Annotated[bool, typer.Option(help="Table IV: also run the pre-generated baseline")] = True,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
 ) -> None:
@@ -46,8 +49,17 @@ def eval_campaign(
 
             run_pregenerated(camp, path, out, progress=progress)
         _log_wall(out, stats)
+    done: list[Path] = []
+    if rederive:
+        from mavp.eval.runner import derive_run, run_done
+
+        done = [out / s.rel_dir for s in specs if run_done(out / s.rel_dir)]
+        for d in done:
+            derive_run(d, 0.0 if camp.study == "VI-A" else None)
     report = write_campaign_report(camp, out)
-    typer.echo(json.dumps({k: stats[k] for k in ("runs", "flown", "skipped", "wall_s")}))
+    typer.echo(json.dumps({k: stats[k] for k in ("runs", "flown", "skipped", "wall_s")}))  # the first line: JSON
+    if rederive:
+        typer.echo(f"rederived: {len(done)} runs")
     for f in stats.get("failed") or []:  # type: ignore[attr-defined]
         typer.echo(f"failed: {f}", err=True)
     typer.echo(f"report: {report}")

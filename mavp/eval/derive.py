@@ -14,6 +14,12 @@ else the bridge's first attitude-controlled step), t_end = ``mission_end_s`` (el
   sqrt(3)/2 size + beta_o, ``onboard.model.geometry.ellipsoid_axes_from_cuboid``), negative inside.
 * ``passes`` (VI-A): each crossing of the obstacle plane x = ``pass_plane_x``; a pass succeeds when no
   body (quad, payload, cable) touched a static obstacle (truth collision events) within it.
+* ``longest_stall_s`` (point goals): the longest stretch of the window in which the quadrotor was slower than
+  ``STALL_SPEED_M_S`` horizontally while more than ``STALL_GOAL_M`` from the goal: held up, not arriving.
+* ``command_reversals``: control periods in which the pitch or the roll command changed by more than
+  ``REVERSAL_DEG`` (with the default 15 deg tilt limit: from one side to two thirds of the other), counted over
+  the executed commands; ``command_reversals_per_s`` per second of the window. A plan that switches its way round
+  an obstacle from one period to the next shows here.
 * ``series``: 10 Hz time series from t0 (t, d_goal, swing theta/phi, pitch/roll commands, closest approach).
 """
 
@@ -29,6 +35,9 @@ from onboard.model.geometry import ellipsoid_axes_from_cuboid
 
 BETA_O_M = 0.2
 SERIES_PERIOD_S = 0.1
+STALL_SPEED_M_S = 0.1
+STALL_GOAL_M = 0.5
+REVERSAL_DEG = 20.0
 
 
 def point_ellipsoid_distance(p: np.ndarray, center: np.ndarray, axes: np.ndarray) -> np.ndarray:
@@ -59,6 +68,24 @@ def point_ellipsoid_distance(p: np.ndarray, center: np.ndarray, axes: np.ndarray
         x = a2 * yo / (t[:, None] + a2)
         out[~inside] = np.linalg.norm(yo - x, axis=1)
     return out
+
+
+def longest_run_s(t: np.ndarray, mask: np.ndarray) -> float:
+    """The longest time span over which ``mask`` holds at consecutive samples t."""
+    best = cur = 0.0
+    for i in range(1, len(t)):
+        cur = cur + float(t[i] - t[i - 1]) if mask[i] and mask[i - 1] else 0.0
+        best = max(best, cur)
+    return best
+
+
+def command_reversals(u_deg: np.ndarray, threshold_deg: float = REVERSAL_DEG) -> int:
+    """Changes of more than ``threshold_deg`` in pitch or roll between consecutive distinct commands (n, 2)."""
+    if len(u_deg) < 2:
+        return 0
+    changed = np.r_[True, np.any(np.diff(u_deg, axis=0) != 0.0, axis=1)]
+    steps = np.abs(np.diff(u_deg[changed], axis=0))
+    return int(np.sum(np.any(steps > threshold_deg, axis=1)))
 
 
 def _episodes(mask: np.ndarray) -> int:
@@ -95,10 +122,18 @@ def derive(truth: dict[str, Any], metrics: dict[str, Any], obstacles: Sequence[d
     res.update(swing_max_deg=float(swing.max()), pitch_max_deg=float(np.degrees(np.abs(uw[:, 0]).max())),
                roll_max_deg=float(np.degrees(np.abs(uw[:, 1]).max())),
                climb_max_m_s=float(np.abs(uw[:, 2]).max()), mission_s=float(tw[-1] - tw[0]))
+    reversals = command_reversals(np.degrees(uw[:, :2]))
+    res.update(command_reversals=reversals,
+               command_reversals_per_s=reversals / res["mission_s"] if res["mission_s"] > 0 else None)
     goal: Any = metrics.get("goal_enu_m")
     d_goal = np.linalg.norm(pqw - np.asarray(goal, float), axis=1) if goal is not None else None
     if d_goal is not None:
         res["final_distance_m"] = float(d_goal[-1])
+        vel = np.array([r.get("vel_enu_m_s") or (math.nan,) * 3 for r, keep in zip(traj, w, strict=True) if keep],
+                       float)
+        if np.all(np.isfinite(vel)):
+            slow = (np.linalg.norm(vel[:, :2], axis=1) < STALL_SPEED_M_S) & (d_goal > STALL_GOAL_M)
+            res["longest_stall_s"] = longest_run_s(tw, slow)
         bstart = metrics.get("bridge_mission_start_s")
         if bstart is not None:
             from mavp.sim.metrics import time_to_goal

@@ -10,7 +10,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from mavp.eval import figures, thesis
+import numpy as np
+
+from mavp.eval import derive, figures, thesis
 from mavp.eval.aggregate import Group, collided, fmt, group_rows, load_rows, markdown_table, summarise
 from mavp.eval.campaign import Campaign
 from mavp.eval.thesis import Verdict
@@ -79,7 +81,43 @@ def _study_v_a2(groups: list[Group], out: Path, wall: float | None) -> tuple[str
     text.append("Thesis (Fig. 9): no violations over 16 runs per n_o; solve time rises with n_o; one deadlock "
                 "outlier at 6.")
     text.append(_goal_reach(groups))
+    held = _held_up(groups)
+    if held:
+        text.append(held)
     return "\n\n".join(text), vs
+
+
+STALLED_S = 3.0   # a run held up this long (eval.json's longest_stall_s) counts as stalled
+
+
+def _held_up(groups: Sequence[Group]) -> str:
+    """Of the runs that missed the goal, how many stalled (eval.json's longest_stall_s >= STALLED_S; the rest kept
+    moving), and how often the commands reversed (command_reversals_per_s) in runs with a contact or a workspace
+    exit against the others."""
+    parts = []
+    for variant in ("nominal", "mismatch"):
+        rows = [r for g in groups if g.variant == variant for r in g.rows]
+        missed = [r for r in rows if not r["reached_goal"] and r.get("longest_stall_s") is not None]
+        bad = [r["command_reversals_per_s"] for r in rows if r.get("command_reversals_per_s") is not None
+               and (collided(r) or r["workspace_exits"] > 0)]
+        good = [r["command_reversals_per_s"] for r in rows if r.get("command_reversals_per_s") is not None
+                and not (collided(r) or r["workspace_exits"] > 0)]
+        if not (missed or good or bad):
+            continue
+        stalled = sum(r["longest_stall_s"] >= STALLED_S for r in missed)
+        held = f"{stalled} of the {len(missed)} runs that missed the goal stalled" if missed else \
+            "no run missed the goal"
+        rev = ""
+        if good:
+            rev = (f", and the commands reversed {fmt(float(np.median(good)))}/s in the {len(good)} runs without "
+                   "contact or exit")
+            if bad:
+                rev += f", {fmt(float(np.median(bad)))}/s in the {len(bad)} with one"
+        parts.append(f"{variant}: {held}{rev}")
+    defs = (f"Stalled: slower than {derive.STALL_SPEED_M_S:g} m/s more than {derive.STALL_GOAL_M:g} m from the goal "
+            f"for {STALLED_S:g} s or more; a reversal: the pitch or the roll command changed by more than "
+            f"{derive.REVERSAL_DEG:g} deg in one period (medians over runs).")
+    return ("Held up or dodging: " + "; ".join(parts) + ". " + defs) if parts else ""
 
 
 def _goal_reach(groups: Sequence[Group]) -> str:

@@ -11,7 +11,7 @@ import pytest
 
 from mavp.eval.aggregate import group_rows, load_rows, passes_succeeded, summarise
 from mavp.eval.campaign import Campaign
-from mavp.eval.derive import derive, point_ellipsoid_distance
+from mavp.eval.derive import command_reversals, derive, point_ellipsoid_distance
 from mavp.eval.report import write_campaign_report
 from mavp.schema import load_model
 
@@ -87,6 +87,36 @@ def test_movers_report_counts_the_runs_that_reached_the_goal_beside_the_thesis(t
     report = write_campaign_report(camp, tmp_path).read_text()
     assert "nominal 2/2 at n_o = 2, 1/2 at n_o = 8." in report
     assert "Fewer than the thesis' at n_o = 8 (nominal) (" in report
+
+
+def test_movers_report_says_how_many_missed_runs_stalled_and_how_often_commands_reversed(tmp_path: Path) -> None:
+    camp = load_model(Campaign, {"name": "m", "study": "V-A2", "scenario": "many_movers", "seeds": 3,
+                                 "axes": [{"name": "n_o", "path": "random_obstacles.count", "values": [8]}]})
+    for seed, (ttg, stall, rev, exits) in enumerate([(None, 4.0, 1.0, 0), (None, 0.5, 3.0, 1), (7.0, 0.0, 2.0, 0)]):
+        _write_run(tmp_path, "n_o=8", {"n_o": 8}, "nominal", seed, ttg, ev={
+            "workspace_exits": exits, "longest_stall_s": stall, "command_reversals_per_s": rev})
+    report = write_campaign_report(camp, tmp_path).read_text()
+    # seed 0 stalled 4 s, seed 1 kept moving (and left the room), seed 2 arrived
+    assert ("nominal: 1 of the 2 runs that missed the goal stalled, and the commands reversed 1.50/s in the 2 runs "
+            "without contact or exit, 3.00/s in the 1 with one.") in report
+
+
+def test_derive_times_the_longest_stall_away_from_the_goal_and_counts_command_reversals() -> None:
+    t = np.arange(0.0, 10.0, 0.025)
+    x = np.where(t < 3.0, -2.0 + 0.5 * t, np.where(t < 7.0, -0.5, -0.5 + 0.5 * (t - 7.0)))  # held 4 s at -0.5
+    vx = np.where((t >= 3.0) & (t < 7.0), 0.0, 0.5)
+    period = np.floor(t / 0.05 + 1e-9).astype(int)                    # commands change once per 0.05 s
+    pitch = np.where((period % 40 == 0) & (period > 0), -0.25, 0.25)   # 28.6 deg swings at periods 40, 80, 120, 160
+    pitch = np.where(period == 100, 0.15, pitch)                       # a 5.7 deg change: no reversal
+    traj = [{"t_s": float(ti), "pos_enu_m": [float(xi), 0.0, 1.0], "vel_enu_m_s": [float(vi), 0.0, 0.0],
+             "payload_pos_enu_m": [float(xi), 0.0, 0.23], "u": [float(pi), 0.0, 0.0]}
+            for ti, xi, vi, pi in zip(t, x, vx, pitch, strict=True)]
+    metrics = {"mission_start_s": 0.0, "mission_end_s": float(t[-1]), "goal_enu_m": [1.0, 0.0, 1.0]}
+    ev = derive({"trajectory": traj}, metrics, [], ((-3, -1.5, 0), (3, 1.5, 2.6)))
+    assert ev["longest_stall_s"] == pytest.approx(4.0, abs=0.05)
+    assert ev["command_reversals"] == 8             # into and out of each of the four swings
+    assert ev["command_reversals_per_s"] == pytest.approx(ev["command_reversals"] / ev["mission_s"])
+    assert command_reversals(np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 25.0]])) == 1  # roll too; repeats are one command
 
 
 def test_table4_report_puts_the_thesis_time_beside_ours_and_checks_the_ordering(tmp_path: Path) -> None:

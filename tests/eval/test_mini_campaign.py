@@ -59,6 +59,15 @@ def test_a_two_run_campaign_flies_reports_and_resumes_without_flying_again(tmp_p
     again = CliRunner().invoke(_app(), args)
     assert again.exit_code == 0, again.output
     assert json.loads(again.output.splitlines()[0]) == {"runs": 2, "flown": 0, "skipped": 2, "wall_s": 0.0}
+    # an eval.json written before a figure existed gets it from the run's truth.json on --rederive
+    ev_path = out / "runs" / "base" / "nominal" / "seed00" / "eval.json"
+    ev = json.loads(ev_path.read_text())
+    assert ev["command_reversals"] >= 0 and ev["longest_stall_s"] is not None
+    ev_path.write_text(json.dumps({k: v for k, v in ev.items() if k not in ("command_reversals", "longest_stall_s")}))
+    redone = CliRunner().invoke(_app(), [*args, "--report-only", "--rederive"])
+    assert redone.exit_code == 0 and "rederived: 2 runs" in redone.output, redone.output
+    back = json.loads(ev_path.read_text())
+    assert back["command_reversals"] == ev["command_reversals"] and back["longest_stall_s"] == ev["longest_stall_s"]
 
 
 def test_a_run_whose_loopback_port_was_taken_is_flown_again_on_a_fresh_port(tmp_path: Path, monkeypatch) -> None:
