@@ -17,9 +17,9 @@ else the bridge's first attitude-controlled step), t_end = ``mission_end_s`` (el
 * ``longest_stall_s`` (point goals): the longest stretch of the window in which the quadrotor was slower than
   ``STALL_SPEED_M_S`` horizontally while more than ``STALL_GOAL_M`` from the goal: held up, not arriving.
 * ``command_reversals``: control periods in which the pitch or the roll command changed by more than
-  ``REVERSAL_DEG`` (with the default 15 deg tilt limit: from one side to two thirds of the other), counted over
-  the executed commands; ``command_reversals_per_s`` per second of the window. A plan that switches its way round
-  an obstacle from one period to the next shows here.
+  ``REVERSAL_DEG`` (with the default 15 deg tilt limit: from one side to at least 5 deg the other way), counted
+  over the executed commands; ``command_reversals_per_s`` per second of the window. A plan that switches its way
+  round an obstacle from one period to the next shows here.
 * ``series``: 10 Hz time series from t0 (t, d_goal, swing theta/phi, pitch/roll commands, closest approach).
 """
 

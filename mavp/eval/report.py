@@ -97,7 +97,8 @@ def _held_up(groups: Sequence[Group]) -> str:
     parts = []
     for variant in ("nominal", "mismatch"):
         rows = [r for g in groups if g.variant == variant for r in g.rows]
-        missed = [r for r in rows if not r["reached_goal"] and r.get("longest_stall_s") is not None]
+        missed_all = [r for r in rows if not r["reached_goal"]]
+        missed = [r for r in missed_all if r.get("longest_stall_s") is not None]
         bad = [r["command_reversals_per_s"] for r in rows if r.get("command_reversals_per_s") is not None
                and (collided(r) or r["workspace_exits"] > 0)]
         good = [r["command_reversals_per_s"] for r in rows if r.get("command_reversals_per_s") is not None
@@ -105,8 +106,8 @@ def _held_up(groups: Sequence[Group]) -> str:
         if not (missed or good or bad):
             continue
         stalled = sum(r["longest_stall_s"] >= STALLED_S for r in missed)
-        held = f"{stalled} of the {len(missed)} runs that missed the goal stalled" if missed else \
-            "no run missed the goal"
+        held = (f"{stalled} of the {len(missed)} runs that missed the goal stalled" if missed
+                else "stalls not recorded" if missed_all else "no run missed the goal")
         rev = ""
         if good:
             rev = (f", and the commands reversed {fmt(float(np.median(good)))}/s in the {len(good)} runs without "
