@@ -24,7 +24,7 @@ import numpy as np
 from onboard.model.layout import NU, NX
 from onboard.model.params import N_PARAMS
 from onboard.planner.base import Iterate, RawOutcome
-from onboard.planner.nlp_derivatives import nlp_derivatives
+from onboard.planner.nlp_derivatives import nlp_derivatives, stage_parts
 from onboard.planner.problem import FREE_STAGES, NS, PlannerProblem
 
 _OK = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
@@ -70,19 +70,17 @@ class _Deadline(ca.Callback):
 def nlp_expressions(pr: PlannerProblem, sym: type[ca.SX] | type[ca.MX] = ca.SX) -> dict[str, ca.SX | ca.MX]:
     """The NLP as ``ca.nlpsol`` takes it: x = z (module docstring), p = [x_0; vec(P); pv], f, g; in ``sym``
     (ca.SX: one expression graph; ca.MX: calls of the mapped stage functions, quick to build)."""
-    N, nz = pr.N, NU + NX + NS
-    z = sym.sym("z", nz * N)
-    x0 = sym.sym("x0", NX)
-    P = sym.sym("P", pr.np, N + 1)
-    pv = sym.sym("pv", N_PARAMS)
-    Z = ca.reshape(z, nz, N)
-    U, X1, S1 = Z[0:NU, :], Z[NU:NU + NX, :], Z[NU + NX:, :]
+    N = pr.N
+    z = sym.sym("z", (NU + NX + NS) * N)
+    p = sym.sym("p", NX + pr.np * (N + 1) + N_PARAMS)
+    q = stage_parts(pr, z, p)
+    x0, P, pv, U, X1, S1 = q["x0"], q["P"], q["pv"], q["U"], q["X1"], q["S1"]
     X = ca.horzcat(x0, X1)
     J = pr.objective(X, U, ca.horzcat(sym.zeros(NS, 1), S1), P, pv)
     Fk = pr.dynamics.map(N)(X[:, :N], U, P[:, :N], pv)
     Gk = pr.path_constraints.map(N)(X1, S1, P[:, 1:], pv)
     g = ca.reshape(ca.vertcat(X1 - Fk, Gk), -1, 1)
-    return {"x": z, "p": ca.vertcat(x0, ca.vec(P), pv), "f": J, "g": g}
+    return {"x": z, "p": p, "f": J, "g": g}
 
 
 class IpoptMethod:

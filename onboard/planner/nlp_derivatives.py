@@ -82,8 +82,9 @@ def _compiled(pr: PlannerProblem, progress: bool) -> dict[str, ca.Function]:
     return dict(zip(names, out, strict=True))
 
 
-def _parts(pr: PlannerProblem, z: ca.MX, par: ca.MX) -> dict[str, ca.MX]:
-    """The NLP's stage quantities, sliced from its symbols z and p = [x_0; vec(P); pv]."""
+def stage_parts(pr: PlannerProblem, z: ca.SX | ca.MX, par: ca.SX | ca.MX) -> dict[str, ca.SX | ca.MX]:
+    """The NLP's stage quantities sliced from its symbols z and p = [x_0; vec(P); pv] (the one layout
+    :func:`onboard.planner.nlp.nlp_expressions` and the derivatives share)."""
     N = pr.N
     Z = ca.reshape(z, NZ, N)                      # column k: [u_k, x_{k+1}, s_{k+1}]
     return {"x0": par[:NX], "P": ca.reshape(par[NX:NX + pr.np * (N + 1)], pr.np, N + 1),
@@ -100,7 +101,7 @@ def nlp_derivatives(pr: PlannerProblem, nlp: dict[str, ca.MX],
     N, nb = pr.N, NX + pr.ng   # N >= 2 (the config's schema)
     fs = _compiled(pr, progress)
     z, par = nlp["x"], nlp["p"]
-    q = _parts(pr, z, par)
+    q = stage_parts(pr, z, par)
     x0, P, pv, U, X1, S1 = q["x0"], q["P"], q["pv"], q["U"], q["X1"], q["S1"]
     # the constraints' Jacobian: block row k's stage Jacobian at its columns
     width = NZ + NX + NS
