@@ -55,6 +55,13 @@ and breached it when the swing grew. Likewise (``obstacles.planar_collision``) s
 set S_o (eq 37) becomes the vertical cylinder around the ellipsoid: it contains S_o (safer), and a slackened
 collision constraint then has no vertical gradient either (seen in a 30-minute soak: dodging walkers drove
 the vehicle onto the ceiling and the payload onto the floor, where the workspace rows fought it).
+
+Closing-speed widening (ours, off by default: ``obstacles.closing_field_cap_m``, ``closing_collision_cap_m``):
+a moving person's S_e (and, if asked, S_o) widens horizontally, at every stage, by v_c^2 / (2 g tan(tilt_max)),
+the distance in which the tilt limit cancels the measured closing speed v_c (:meth:`PlannerProblem.
+closing_distance_m`). N = 18 sees 0.9 s ahead: a vehicle at 1.7 m/s and a person walking at it close 2.4 m in
+that time, so the field of a person met head-on starts to act when full braking is already too late for the
+payload's swing. Widening by parameter keeps the problem's shape (nothing is compiled again).
 """
 
 from __future__ import annotations
@@ -386,6 +393,22 @@ class PlannerProblem:
         kept = sorted((o for _, o in in_range[:self.K]), key=lambda o: o.name)
         return kept, tuple(o.name for _, o in in_range[self.K:])
 
+    def closing_distance_m(self, x0: np.ndarray, ob: ObstacleEstimate) -> float:
+        """v_c^2 / (2 g tan(tilt_max)) [m]: the distance in which the tilt limit's horizontal deceleration
+        cancels the measured closing speed v_c >= 0 of the quadrotor (state x0) on obstacle ``ob``: the
+        relative horizontal velocity along the line from the quadrotor to the obstacle's centre (0 when
+        they part, or when the quadrotor is at the centre)."""
+        x0 = np.asarray(x0, float)
+        r = (ob.center_enu_m - x0[POS])[0:2]
+        dist = float(np.linalg.norm(r))
+        if dist < 1e-6:
+            return 0.0
+        v_c = float(np.dot(x0[VEL][0:2] - ob.vel_enu_m_s[0:2], r / dist))
+        if v_c <= 0.0:
+            return 0.0
+        decel = float(self.pv[_G_IDX]) * float(np.tan(np.radians(self.config.limits.tilt_max_deg)))
+        return v_c * v_c / (2.0 * decel)
+
     def parameters(self, x0: np.ndarray, goal_enu_m: Vec3, start_enu_m: Vec3,
                    obstacles: Sequence[ObstacleEstimate], weights: dict[str, float] | None = None,
                    disturbance_n: Sequence[float] | np.ndarray | None = None) -> StageParameters:
@@ -441,10 +464,16 @@ class PlannerProblem:
                     if oc.planar_collision:  # the cylinder around S_o (and the cable's S_o)
                         P[o0 + 5] = PLANAR_AXIS_M
                         P[o0 + 8] = PLANAR_AXIS_M
-                if oc.moving_growth_m_s > 0 and float(np.linalg.norm(ob.vel_enu_m_s)) > oc.moving_speed_m_s:
+                moving = float(np.linalg.norm(ob.vel_enu_m_s)) > oc.moving_speed_m_s
+                if oc.moving_growth_m_s > 0 and moving:
                     grow = np.minimum(oc.moving_growth_m_s * t, oc.moving_growth_cap_m)
                     P[o0 + 3:o0 + 5] += grow[None, :]  # S_o, horizontal semi-axes
                     P[o0 + 6:o0 + 8] += grow[None, :]  # the cable's S_o
+                if moving and ob.kind != "static" and (oc.closing_field_cap_m > 0 or oc.closing_collision_cap_m > 0):
+                    reach = self.closing_distance_m(x0, ob)
+                    P[o0 + 9:o0 + 11] += min(reach, oc.closing_field_cap_m)      # S_e, horizontal semi-axes
+                    P[o0 + 3:o0 + 5] += min(reach, oc.closing_collision_cap_m)   # S_o
+                    P[o0 + 6:o0 + 8] += min(reach, oc.closing_collision_cap_m)   # the cable's S_o
                 P[o0 + 12] = 1.0
                 axes_e.append(ax_e)
             else:

@@ -184,6 +184,34 @@ def test_a_walking_persons_collision_set_widens_along_the_horizon_a_standing_one
     assert sp.P[a + 3, -1] == pytest.approx(base[0] + oc.moving_growth_cap_m)  # capped (0.9 s x 0.6 > 0.3)
 
 
+def test_a_persons_sets_widen_by_the_distance_that_cancels_the_closing_speed(small_config, vehicle) -> None:
+    # two people, 150 s: the vehicle at 1.7 m/s and a walker coming at it were 2.6 m apart when the walker
+    # entered the 0.9 s horizon; full braking then swung the payload to 0.1 m from S_o (docs/evaluation.md)
+    cfg = _with(small_config, "obstacles", closing_field_cap_m=1.0, closing_collision_cap_m=0.1)  # off by default
+    pr = PlannerProblem(cfg, vehicle)
+    oc = cfg.obstacles
+    x0 = model.hover_state((-1.5, 0.0, 1.0), velocity_m_s=(1.2, 0.0, 0.0))
+    ahead, behind = person("a", 0.5, 0.0, vx=-0.5), person("b", -3.0, 0.0, vx=0.3)  # closing 1.7 / parting 0.9 m/s
+    sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [ahead, behind])
+    decel = vehicle.gravity_m_s2 * np.tan(np.radians(cfg.limits.tilt_max_deg))
+    d = 1.7**2 / (2 * decel)  # 0.55 m
+    assert pr.closing_distance_m(x0, ahead) == pytest.approx(d)
+    assert pr.closing_distance_m(x0, behind) == 0.0
+    a, b = pr.layout.slot(0), pr.layout.slot(1)
+    s_o = ellipsoid_axes_from_cuboid(ahead.size_m, oc.buffer_for("person"))
+    s_e = ellipsoid_axes_from_cuboid(ahead.size_m, oc.expanded_for("person"))
+    cable = ellipsoid_axes_from_cuboid(ahead.size_m, oc.cable_buffer_m)
+    for i in range(2):  # horizontal semi-axes, at every stage
+        np.testing.assert_allclose(sp.P[a + 9 + i], s_e[i] + d)     # S_e: the whole distance (under its cap)
+        np.testing.assert_allclose(sp.P[a + 3 + i], s_o[i] + 0.1)   # S_o: capped
+        np.testing.assert_allclose(sp.P[a + 6 + i], cable[i] + 0.1)
+        np.testing.assert_allclose(sp.P[b + 9 + i], s_e[i])         # parting: unchanged
+        np.testing.assert_allclose(sp.P[b + 3 + i], s_o[i])
+    assert sp.P[a + 11, 0] == PLANAR_AXIS_M                          # the vertical axis stays planar
+    off = PlannerProblem(small_config, vehicle).parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [ahead, behind])
+    np.testing.assert_allclose(off.P[a + 9], s_e[0])                 # the default: the thesis' sets
+
+
 WALKER = person("a", 0.0, 1.0, vx=0.5)
 POLE = ObstacleEstimate("pole", np.array([0.0, -1.0, 1.3]), np.zeros(3), np.array([0.1, 0.1, 2.6]), "static")
 
