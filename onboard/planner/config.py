@@ -137,11 +137,11 @@ class Obstacles(StrictModel):
         "IPOPT did not (cap 0.15 m: 8-mover time-to-goal 7.5 % behind IPOPT)")
     moving_growth_cap_m: float = Field(default=0.3, ge=0, description="the widening's largest value")
     closing_field_cap_m: float = Field(
-        default=0.0, ge=0, description="ours, off by default (0): a moving obstacle's potential-field set S_e "
-        "widens horizontally, at every stage, by the distance that cancels the measured closing speed v_c (the "
-        "vehicle's horizontal velocity relative to the obstacle's, along the line between them) at the tilt "
-        "limit's deceleration, v_c^2 / (2 g tan(tilt_max)), up to this [m]: a short horizon then sees a fast "
-        "approach earlier")
+        default=0.0, ge=0, description="ours, off by default (0): a person's (any obstacle not of kind static, "
+        "walking or standing) potential-field set S_e widens horizontally, at every stage, by the distance that "
+        "cancels the measured closing speed v_c (the vehicle's horizontal velocity relative to the person's, "
+        "along the line between them) at the tilt limit's deceleration, v_c^2 / (2 g tan(tilt_max)), up to this "
+        "[m]: a short horizon then sees a fast approach earlier")
     closing_collision_cap_m: float = Field(
         default=0.0, ge=0, description="ours, off by default (0): the same widening for the collision set S_o "
         "(and the cable's), up to this [m]")

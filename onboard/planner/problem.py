@@ -57,11 +57,12 @@ collision constraint then has no vertical gradient either (seen in a 30-minute s
 the vehicle onto the ceiling and the payload onto the floor, where the workspace rows fought it).
 
 Closing-speed widening (ours, off by default: ``obstacles.closing_field_cap_m``, ``closing_collision_cap_m``):
-a moving person's S_e (and, if asked, S_o) widens horizontally, at every stage, by v_c^2 / (2 g tan(tilt_max)),
+a person's S_e (and, if asked, S_o) widens horizontally, at every stage, by v_c^2 / (2 g tan(tilt_max)),
 the distance in which the tilt limit cancels the measured closing speed v_c (:meth:`PlannerProblem.
 closing_distance_m`). N = 18 sees 0.9 s ahead: a vehicle at 1.7 m/s and a person walking at it close 2.4 m in
 that time, so the field of a person met head-on starts to act when full braking is already too late for the
-payload's swing. Widening by parameter keeps the problem's shape (nothing is compiled again).
+payload's swing. A person standing still counts too (the vehicle's own speed closes on them). Widening by
+parameter keeps the problem's shape (nothing is compiled again).
 """
 
 from __future__ import annotations
@@ -469,7 +470,7 @@ class PlannerProblem:
                     grow = np.minimum(oc.moving_growth_m_s * t, oc.moving_growth_cap_m)
                     P[o0 + 3:o0 + 5] += grow[None, :]  # S_o, horizontal semi-axes
                     P[o0 + 6:o0 + 8] += grow[None, :]  # the cable's S_o
-                if moving and ob.kind != "static" and (oc.closing_field_cap_m > 0 or oc.closing_collision_cap_m > 0):
+                if ob.kind != "static" and (oc.closing_field_cap_m > 0 or oc.closing_collision_cap_m > 0):
                     reach = self.closing_distance_m(x0, ob)
                     P[o0 + 9:o0 + 11] += min(reach, oc.closing_field_cap_m)      # S_e, horizontal semi-axes
                     P[o0 + 3:o0 + 5] += min(reach, oc.closing_collision_cap_m)   # S_o

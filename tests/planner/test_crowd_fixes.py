@@ -210,6 +210,13 @@ def test_a_persons_sets_widen_by_the_distance_that_cancels_the_closing_speed(sma
     assert sp.P[a + 11, 0] == PLANAR_AXIS_M                          # the vertical axis stays planar
     off = PlannerProblem(small_config, vehicle).parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [ahead, behind])
     np.testing.assert_allclose(off.P[a + 9], s_e[0])                 # the default: the thesis' sets
+    # a person standing still: the vehicle's own speed closes on them; static structure never widens
+    standing, pole = person("a", 0.5, 0.0), ObstacleEstimate("pole", np.array([0.5, 0.0, 1.3]), np.zeros(3),
+                                                            np.array([0.1, 0.1, 2.6]), "static")
+    for ob, widened in ((standing, 1.2**2 / (2 * decel)), (pole, 0.0)):
+        sp = pr.parameters(x0, (2.0, 0.0, 1.0), (-1.5, 0.0, 1.0), [ob])
+        base = ellipsoid_axes_from_cuboid(ob.size_m, oc.expanded_for(ob.kind))[0]
+        assert sp.P[a + 9, -1] == pytest.approx(base + widened)
 
 
 WALKER = person("a", 0.0, 1.0, vx=0.5)
