@@ -435,7 +435,11 @@ class Onboard:
             # had come) it read 0, and every flight began with an unasked 90-degree yaw after the take-off
             self._yaw_ned = tel.attitude_ned_rad[2]
         self._advance_route(est)
-        goal_reached = bool(est is not None and self.goal is not None
+        # a moving goal that has not started is never reached: it starts when the planner takes over, and a
+        # vehicle hovering at its start point (VI-B.2 takes off there) otherwise waited for a drift of 0.2 m
+        # (two people: the task began 3.75 to 16 s into the flight, once 43.5 s, instead of by 4.2 s)
+        waiting_orbit = self.goal_orbit is not None and self._orbit_t0 is None
+        goal_reached = bool(est is not None and self.goal is not None and not waiting_orbit
                             and np.linalg.norm(est.pos_enu_m - self.goal) < self.cfg.goal_tolerance_m)
         link_age = self.ground.ground_link_age_s()
         link_lost = link_age > self.cfg.failsafe.link_lost_after_s

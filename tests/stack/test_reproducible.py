@@ -21,6 +21,7 @@ from mavp.eval.realism import apply_variant
 from mavp.flightlog import read_records
 from mavp.sim.run import run_scenario
 from mavp.sim.scenario import Scenario, load_scenario
+from onboard.safety.fsm import FailsafeConfig
 
 
 def _fly(out: Path) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -61,6 +62,11 @@ def test_a_moving_goal_moves_on_simulated_time_from_the_planners_take_over(tmp_p
     cycles = [r.data for r in read_records(tmp_path / "orbit" / "onboard.mcap", topics={"/onboard/cycle"})
               if r.data["t_s"] > 0]
     first_nmpc = next(c["t_s"] for c in cycles if c["state"] == "nmpc")
+    # the planner takes over once the hover has settled (at most the settle timeout after the take-off): the
+    # vehicle hovers at the goal's start point, and a goal that has not moved yet does not count as reached
+    # (it did: the task then waited for the vehicle to drift 0.2 m off, 4 to 43 s)
+    first_hover = next(c["t_s"] for c in cycles if c["state"] == "hover")
+    assert first_nmpc <= first_hover + FailsafeConfig().takeoff_settle_timeout_s + 0.1
     before = [c for c in cycles if c["t_s"] <= first_nmpc and c["goal_enu_m"] is not None]
     assert before and all(c["goal_enu_m"] == [1.6, 0.0, 1.4] for c in before)   # waits at its start
     moving = [c for c in cycles if c["t_s"] > first_nmpc]
