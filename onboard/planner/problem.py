@@ -59,8 +59,8 @@ the vehicle onto the ceiling and the payload onto the floor, where the workspace
 Closing-speed widening (ours, off by default: ``obstacles.closing_field_cap_m``, ``closing_collision_cap_m``):
 a person's S_e (and, if asked, S_o) widens horizontally, at every stage, by v_c^2 / (2 g tan(tilt_max)),
 the distance in which the tilt limit cancels the measured closing speed v_c (:meth:`PlannerProblem.
-closing_distance_m`). N = 18 sees 0.9 s ahead: a vehicle at 1.7 m/s and a person walking at it close 2.4 m in
-that time, so the field of a person met head-on starts to act when full braking is already too late for the
+closing_distance_m`). N = 18 sees 0.9 s ahead: a vehicle at 1.7 m/s and a person walking at it at 1 m/s close
+2.4 m in that time, so the field of a person met head-on starts to act when full braking is already too late for the
 payload's swing. A person standing still counts too (the vehicle's own speed closes on them). Widening by
 parameter keeps the problem's shape (nothing is compiled again).
 """

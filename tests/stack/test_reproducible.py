@@ -64,7 +64,7 @@ def test_a_moving_goal_moves_on_simulated_time_from_the_planners_take_over(tmp_p
     first_nmpc = next(c["t_s"] for c in cycles if c["state"] == "nmpc")
     # the planner takes over once the hover has settled (at most the settle timeout after the take-off): the
     # vehicle hovers at the goal's start point, and a goal that has not moved yet does not count as reached
-    # (it did: the task then waited for the vehicle to drift 0.2 m off, 4 to 43 s)
+    # (it did: the task then waited for the vehicle to drift 0.2 m off, and began 3.75-43.5 s into the flight)
     first_hover = next(c["t_s"] for c in cycles if c["state"] == "hover")
     assert first_nmpc <= first_hover + FailsafeConfig().takeoff_settle_timeout_s + 0.1
     before = [c for c in cycles if c["t_s"] <= first_nmpc and c["goal_enu_m"] is not None]
