@@ -62,7 +62,7 @@ obstacles:
   moving_growth_m_s: 0.0    # ours, off: a moving person's S_o widening per second of prediction (e.g. 0.6; stage 0
   moving_growth_cap_m: 0.3  # unchanged) up to this; at 0.6/0.3 no fewer soak contacts, a bench collision IPOPT avoids
   closing_field_cap_m: 0.0  # ours, off: a person's S_e widens by v_c^2 / (2 g tan tilt_max), v_c the
-  closing_collision_cap_m: 0.0 # measured closing speed, up to this [m]; the same for S_o (docs/evaluation.md)
+  closing_collision_cap_m: 0.0 # measured closing speed, up to this [m]; the same for S_o; no gain (docs/evaluation.md)
   moving_speed_m_s: 0.05    # ... "moving": faster than this
 steering:
   enabled: false            # used only in V-A1; n_d = 8 there

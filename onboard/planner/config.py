@@ -141,7 +141,8 @@ class Obstacles(StrictModel):
         "walking or standing) potential-field set S_e widens horizontally, at every stage, by the distance that "
         "cancels the measured closing speed v_c (the vehicle's horizontal velocity relative to the person's, "
         "along the line between them) at the tilt limit's deceleration, v_c^2 / (2 g tan(tilt_max)), up to this "
-        "[m]: a short horizon then sees a fast approach earlier")
+        "[m]: a short horizon then sees a fast approach earlier. Measured at 1.0 m with the thesis' planner among "
+        "two people (session 22, 24 runs with it, 18 without): no fewer runs came nearer than 0.35 m to S_o")
     closing_collision_cap_m: float = Field(
         default=0.0, ge=0, description="ours, off by default (0): the same widening for the collision set S_o "
         "(and the cable's), up to this [m]")
