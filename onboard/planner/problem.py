@@ -465,8 +465,7 @@ class PlannerProblem:
                     if oc.planar_collision:  # the cylinder around S_o (and the cable's S_o)
                         P[o0 + 5] = PLANAR_AXIS_M
                         P[o0 + 8] = PLANAR_AXIS_M
-                moving = float(np.linalg.norm(ob.vel_enu_m_s)) > oc.moving_speed_m_s
-                if oc.moving_growth_m_s > 0 and moving:
+                if oc.moving_growth_m_s > 0 and float(np.linalg.norm(ob.vel_enu_m_s)) > oc.moving_speed_m_s:
                     grow = np.minimum(oc.moving_growth_m_s * t, oc.moving_growth_cap_m)
                     P[o0 + 3:o0 + 5] += grow[None, :]  # S_o, horizontal semi-axes
                     P[o0 + 6:o0 + 8] += grow[None, :]  # the cable's S_o
