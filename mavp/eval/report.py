@@ -279,28 +279,36 @@ def _study_vi_b1(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
 def _study_vi_b2(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
     vs: list[Verdict] = []
     rows: list[dict[str, Any]] = []
+    limit = thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M
     for g in groups:
         d = g.min("min_ellipsoid_distance_m")
+        # the thesis' figure is one flight's least separation; ours the least over n runs, a stricter statistic,
+        # so the table also says how many runs kept it and the median run's least separation
+        minima = g.col("min_ellipsoid_distance_m")
+        kept = sum(v >= limit for v in minima)
         loops = [v for r in g.rows for v in ((r.get("series_loop") or {}).get("loop_ms") or []) if v is not None]
         solves = [v for r in g.rows for v in ((r.get("series_loop") or {}).get("solve_ms") or []) if v is not None]
         lm = sum(loops) / len(loops) if loops else None
         sm = sum(solves) / len(solves) if solves else None
         rows.append({"case": g.case, "variant": g.variant, "runs": g.n, "mission": g.min("mission_s"), "d": d,
+                     "d_med": g.median("min_ellipsoid_distance_m"), "kept": f"{kept}/{len(minima)}",
                      "collided": sum(collided(r) for r in g.rows), "loop": lm, "solve": sm,
                      "th_d": thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M, "th_loop": thesis.LOOP_MEAN_MS,
                      "th_solve": thesis.SOLVE_MEAN_MS_N18_2OBS})
         who = "" if g.case == "base" else f"{g.case}, "
-        vs.append(Verdict(f"{who}{g.variant}: min separation from the collision limit >= "
-                          f"{thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M} m, no collision",
-                          f"{fmt(d)} m, {rows[-1]['collided']} runs collided",
-                          d is not None and d >= thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M and rows[-1]["collided"] == 0))
+        vs.append(Verdict(f"{who}{g.variant}: min separation from the collision limit >= {limit} m, no collision",
+                          f"{fmt(d)} m ({kept} of {len(minima)} runs >= {limit} m), {rows[-1]['collided']} runs "
+                          f"collided", d is not None and d >= limit and rows[-1]["collided"] == 0))
     table = markdown_table(rows, (("case", "case"), ("variant", "plant"), ("runs", "runs"), ("mission", "flown [s]"),
-                                  ("d", "min dist. to S_o [m]"), ("th_d", "thesis [m]"),
+                                  ("d", "min dist. to S_o [m]"), ("d_med", "median run's min [m]"),
+                                  ("kept", f"runs >= {limit} m"), ("th_d", "thesis [m]"),
                                   ("collided", "runs w/ collision"),
                                   ("loop", "loop mean [ms]"), ("th_loop", "thesis [ms]"), ("solve", "NMPC mean [ms]"),
                                   ("th_solve", "thesis [ms]")))
     f = _fig15(groups, out)
-    note = "Loop times are wall clock under lock-step on a shared 2-core machine."
+    note = (f"The thesis' {limit} m is the least separation of one real 150 s flight; ours is the least over every run "
+            f"of a group (the verdict), beside the median run's least separation and the runs that kept {limit} m. "
+            f"Loop times are wall clock under lock-step on a shared 2-core machine.")
     return f"{table}\n\n{note}\n\n![Fig. 15]({f.name})", vs
 
 
@@ -323,7 +331,8 @@ def _fig15(groups: list[Group], out: Path) -> Path:
     ax[1].set_xlabel("time from mission start [s]")
     for a in ax:
         a.grid(alpha=0.3)
-        a.legend(fontsize=7)
+        if a.get_legend_handles_labels()[0]:   # runs without series (none flown yet) draw nothing to label
+            a.legend(fontsize=7)
     fig.suptitle("Fig. 15 rerun: two people walking at random")
     fig.tight_layout()
     p = out / "fig15.png"

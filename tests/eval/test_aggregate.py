@@ -251,3 +251,24 @@ def test_a_run_without_a_truth_record_counts_as_collided_not_as_clean(tmp_path: 
     assert [r["collisions"] for r in sorted(g.rows, key=lambda r: r["seed"])] == [None, 0]
     s = summarise(g)
     assert s["runs_with_collision"] == 1 and s["aborted"] == 1
+
+
+def test_two_people_report_judges_the_worst_run_and_says_how_many_runs_kept_the_thesis_separation(
+        tmp_path: Path) -> None:
+    camp = load_model(Campaign, {"name": "tp", "study": "VI-B.2", "scenario": "two_people", "seeds": 4,
+                                 "axes": [{"name": "planner", "values": ["thesis"],
+                                           "sets": [{"planner.refuge.enabled": False}]}]})
+    for seed, d in enumerate([0.50, 0.40, 0.20, 0.60]):   # one run nearer than the thesis' 0.35 m
+        _write_run(tmp_path, "planner=thesis", {"planner": "thesis"}, "nominal", seed, None,
+                   ev={"workspace_exits": 0, "min_ellipsoid_distance_m": d, "mission_s": 146.0})
+    for seed, d in enumerate([0.36, 0.44, 0.40, 0.70]):
+        _write_run(tmp_path, "planner=thesis", {"planner": "thesis"}, "mismatch", seed, None,
+                   ev={"workspace_exits": 0, "min_ellipsoid_distance_m": d, "mission_s": 146.0})
+    report = write_campaign_report(camp, tmp_path).read_text()
+    verdicts = {v["target"].split(":")[0]: v for v in json.loads((tmp_path / "summary.json").read_text())["verdicts"]}
+    nominal, mismatch = verdicts["planner=thesis, nominal"], verdicts["planner=thesis, mismatch"]
+    assert nominal["met"] is False and nominal["ours"].startswith("0.20 m (3 of 4 runs >= 0.35 m)")
+    assert mismatch["met"] is True and mismatch["ours"].startswith("0.36 m (4 of 4 runs >= 0.35 m)")
+    # the table: least over the runs, the median run's least (0.45 of 0.20, 0.40, 0.50, 0.60), the runs that kept it
+    assert "| planner=thesis | nominal | 4 | 146.00 | 0.20 | 0.45 | 3/4 | 0.35 |" in report
+    assert "| planner=thesis | mismatch | 4 | 146.00 | 0.36 | 0.42 | 4/4 | 0.35 |" in report
