@@ -137,17 +137,12 @@ def _goal_reach(groups: Sequence[Group]) -> str:
             "late after a temporary deadlock): " + "; ".join(parts) + ". " + verdict)
 
 
-NMPC_METHODS = ("nmpc", "nmpc_climb", "nmpc_literal", "nmpc_flight")   # table4's NMPC (configs/campaigns/table4.yaml):
-# the defaults, with weights.climb_input, with the defaults before session 19 (literal), and session 18's name for
-# today's defaults (flight; its runs still report)
-
-
 def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
     rows: list[dict[str, Any]] = []
     vs: list[Verdict] = []
     for g in groups:
         task, method = g.values.get("task"), g.values.get("method")
-        th: dict[str, Any] = dict(thesis.TABLE4.get((str(task), str(method)), {}))
+        th: dict[str, Any] = thesis.table4_row(str(task), str(method))
         label = method if method is not None else ", ".join(  # another axis (mismatch_effects: effect=no_wind)
             f"{k}={v}" for k, v in g.values.items() if k not in ("task", "method") and v is not None) or None
         off = [float(r["offline_s"]) for r in g.rows if r.get("offline_s") is not None]
@@ -164,7 +159,7 @@ def _study_v_b(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
             built = f", of it building the NLP {fmt(rows[-1]['offline_build'])} s" if build else ""
             vs.append(Verdict(f"Table IV pre-generated {task} ({g.variant}): off-line <= {th['offline_s']} s",
                               f"{fmt(off_mean)} s mean{built}", off_mean <= float(th["offline_s"])))
-        if method in NMPC_METHODS and th:
+        if thesis.is_nmpc(method) and th:
             ok = ttg is not None and g.count("reached_goal") == g.n and ttg <= float(th["time_to_goal_s"])
             name = "NMPC" if method == "nmpc" else f"NMPC ({method})"
             vs.append(Verdict(f"Table IV {name} {task} ({g.variant}) <= {th['time_to_goal_s']} s",

@@ -14,14 +14,22 @@ TABLE4: dict[tuple[str, str], dict[str, float | None]] = {
     ("slalom_task", "minimal_swing"): {"offline_s": None, "time_to_goal_s": 18.55},
 }
 # the minimal-swing baseline with eq 28's p_start read as the plan's first state (planner nav_scale_from:
-# horizon; configs/campaigns/table4.yaml): the same thesis rows
-# and the NMPC with the climb-rate command's own input weight (planner weights.climb_input), with the defaults
-# before session 19 (nmpc_literal) or session 18's name for today's defaults (nmpc_flight): the NMPC's rows
+# horizon; configs/campaigns/table4.yaml): the same thesis rows. Every "nmpc_<option>" method of a campaign (the
+# NMPC with an option: nmpc_climb, nmpc_literal, nmpc_h2, session 18's nmpc_flight) is judged against the NMPC's
+# row (mavp.eval.report).
 for _task in ("simple_task", "slalom_task"):
     TABLE4[(_task, "minimal_swing_horizon")] = TABLE4[(_task, "minimal_swing")]
-    TABLE4[(_task, "nmpc_climb")] = TABLE4[(_task, "nmpc")]
-    TABLE4[(_task, "nmpc_flight")] = TABLE4[(_task, "nmpc")]
-    TABLE4[(_task, "nmpc_literal")] = TABLE4[(_task, "nmpc")]
+
+
+def table4_row(task: str, method: str) -> dict[str, float | None]:
+    """The thesis' Table IV row for a campaign's task and method ({} if it has none)."""
+    key = "nmpc" if is_nmpc(method) else method
+    return dict(TABLE4.get((task, key), {}))
+
+
+def is_nmpc(method: str | None) -> bool:
+    """The NMPC, or the NMPC with an option ("nmpc_<option>", configs/campaigns/table4.yaml)."""
+    return method is not None and (method == "nmpc" or str(method).startswith("nmpc_"))
 SOLVE_MEAN_MS_N18_2OBS = 44.0      # Fig. 15d (FORCES PRO, one i7-3610QM core)
 LOOP_MEAN_MS = 66.0                # Fig. 15d
 CROSSING_MIN_SEPARATION_M = {"crossing_perpendicular": 0.45, "crossing_diagonal": 0.61}   # VI-B.1

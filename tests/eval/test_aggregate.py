@@ -165,10 +165,11 @@ def test_table4_report_checks_the_ordering_for_each_reading_of_eq28(tmp_path: Pa
 def test_table4_report_judges_the_nmpcs_options_against_the_nmpcs_row(tmp_path: Path) -> None:
     camp = load_model(Campaign, {"name": "t4", "study": "V-B", "scenario": "slalom_task", "seeds": 1, "axes": [
         {"name": "task", "path": "scenario", "values": ["slalom_task"]},
-        {"name": "method", "values": ["nmpc", "nmpc_climb", "nmpc_literal", "nmpc_flight"],
+        {"name": "method", "values": ["nmpc", "nmpc_climb", "nmpc_literal", "nmpc_flight", "nmpc_h2", "pregen_x"],
          "sets": [{}, {"planner.weights.climb_input": 0.001}, {"planner.nav_height_length_m": None},
-                  {"planner.nav_height_length_m": 1.0}]}]})
-    for method, ttg in (("nmpc", 7.6), ("nmpc_climb", 5.3), ("nmpc_literal", 5.2), ("nmpc_flight", 5.4)):
+                  {"planner.nav_height_length_m": 1.0}, {"planner.nav_height_length_m": 2.0}, {}]}]})
+    for method, ttg in (("nmpc", 7.6), ("nmpc_climb", 5.3), ("nmpc_literal", 5.2), ("nmpc_flight", 5.4),
+                        ("nmpc_h2", 5.3), ("pregen_x", 5.0)):
         _write_run(tmp_path, f"task=slalom_task,method={method}", {"task": "slalom_task", "method": method},
                    "mismatch", 0, ttg)
     write_campaign_report(camp, tmp_path)
@@ -179,6 +180,9 @@ def test_table4_report_judges_the_nmpcs_options_against_the_nmpcs_row(tmp_path: 
     assert verdicts["Table IV NMPC (nmpc_literal) slalom_task (mismatch) <= 5.35 s"]["met"] is True
     # session 18's name for today's defaults still reports
     assert verdicts["Table IV NMPC (nmpc_flight) slalom_task (mismatch) <= 5.35 s"]["met"] is False
+    # any "nmpc_<option>" is the NMPC with an option, judged against the NMPC's row; another method is not
+    assert verdicts["Table IV NMPC (nmpc_h2) slalom_task (mismatch) <= 5.35 s"]["met"] is True
+    assert not [t for t in verdicts if "pregen_x" in t]
 
 
 def test_table4_report_labels_rows_by_another_axis_without_a_method(tmp_path: Path) -> None:
