@@ -20,16 +20,6 @@ TABLE4: dict[tuple[str, str], dict[str, float | None]] = {
 for _task in ("simple_task", "slalom_task"):
     TABLE4[(_task, "minimal_swing_horizon")] = TABLE4[(_task, "minimal_swing")]
 
-
-def table4_row(task: str, method: str) -> dict[str, float | None]:
-    """The thesis' Table IV row for a campaign's task and method ({} if it has none)."""
-    key = "nmpc" if is_nmpc(method) else method
-    return dict(TABLE4.get((task, key), {}))
-
-
-def is_nmpc(method: str | None) -> bool:
-    """The NMPC, or the NMPC with an option ("nmpc_<option>", configs/campaigns/table4.yaml)."""
-    return method is not None and (method == "nmpc" or str(method).startswith("nmpc_"))
 SOLVE_MEAN_MS_N18_2OBS = 44.0      # Fig. 15d (FORCES PRO, one i7-3610QM core)
 LOOP_MEAN_MS = 66.0                # Fig. 15d
 CROSSING_MIN_SEPARATION_M = {"crossing_perpendicular": 0.45, "crossing_diagonal": 0.61}   # VI-B.1
@@ -55,3 +45,14 @@ class Verdict:
     @property
     def mark(self) -> str:
         return {True: "met", False: "**NOT met**", None: "not run"}[self.met]
+
+
+def table4_row(task: str, method: str) -> dict[str, float | None]:
+    """The thesis' Table IV row for a campaign's task and method ({} if it has none)."""
+    key = "nmpc" if is_nmpc(method) else method
+    return dict(TABLE4.get((task, key), {}))
+
+
+def is_nmpc(method: str | None) -> bool:
+    """The NMPC, or the NMPC with an option ("nmpc_<option>", configs/campaigns/table4.yaml)."""
+    return method is not None and (method == "nmpc" or str(method).startswith("nmpc_"))
