@@ -61,6 +61,27 @@ def test_the_planner_flies_to_the_refuge_while_threatened_and_back_to_the_goal_a
     assert "refuge" not in r2.message
 
 
+def test_refuge_changes_counts_the_refuges_the_planners_own_notes_name_in_a_flight_log(small_config, vehicle,
+                                                                                      tmp_path) -> None:
+    from mavp.flightlog import FlightLog
+    from tools.refuge_changes import refuge_changes
+
+    pl = Planner(_with_refuge(small_config, lookahead_s=3.0), vehicle, progress=False)
+    x, goal = model.hover_state((1.5, 0.9, 1.2)), (1.5, 0.9, 1.2)
+    taken = pl.solve(x, goal, [person("w", -1.5, 0.9, vx=1.0)]).message      # the planner's own note
+    plain = pl.solve(x, goal, [person("w", -1.5, 0.9, vx=-1.0)]).message
+    assert "refuge" in taken and "refuge" not in plain
+    far = taken.split("refuge ")[0] + "refuge (-2.00, -1.00) from w"          # the same note, another spot
+    # refuge, gone one cycle, refuge, moved > 1 m, no plan (skipped), plain, plain, refuge
+    notes = [taken, plain, taken, far, None, plain, plain, taken]
+    with FlightLog(tmp_path / "onboard.mcap", "onboard") as log:
+        for i, note in enumerate(notes):
+            log.record("/onboard/cycle", {"t_s": 0.05 * i, "plan": {"message": note} if note else None})
+    c = refuge_changes(tmp_path / "onboard.mcap")
+    assert c == {"cycles": 7, "refuge_share": 4 / 7, "starts": 3, "restarts_after_one_cycle": 1, "moves": 1,
+                 "moves_over_1m": 1}
+
+
 def test_clearance_beyond_enough_counts_no_more_so_the_refuge_stays_near_the_goal() -> None:
     p, goal = np.array([1.5, 0.9]), np.array([1.5, 0.9])
     walker = person("w", -1.5, 0.9, vx=1.0)
