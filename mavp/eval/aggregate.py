@@ -64,6 +64,7 @@ def flatten(run: dict[str, Any], metrics: dict[str, Any], ev: dict[str, Any]) ->
         "roll_max_deg": _num(ev.get("roll_max_deg")), "final_distance_m": _num(ev.get("final_distance_m")),
         "longest_stall_s": _num(ev.get("longest_stall_s")),
         "command_reversals_per_s": _num(ev.get("command_reversals_per_s")),
+        "close_approaches": ev.get("close_approaches"),
         "failsafes": len(metrics.get("failsafes") or []),
         "passes": passes, "series": ev.get("series"), "series_loop": ev.get("series_loop"),
         "passes_total": len(passes) if passes is not None else None,

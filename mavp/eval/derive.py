@@ -12,6 +12,10 @@ else the bridge's first attitude-controlled step), t_end = ``mission_end_s`` (el
 * ``min_ellipsoid_distance_m``: the thesis' "closest approach" (VI-B): the least *metric* distance from the
   quadrotor or the payload point to any dynamic obstacle's collision ellipsoid S_o (semi-axes
   sqrt(3)/2 size + beta_o, ``onboard.model.geometry.ellipsoid_axes_from_cuboid``), negative inside.
+* ``close_approaches``: how many times the closest approach fell below ``CLOSE_M`` (the thesis' least
+  separation of its two-people flight, VI-B.2): stretches of the full-rate series below it, those less than
+  ``CLOSE_MERGE_S`` apart counted as one (an approach that wobbles across the line); ``close_threshold_m``
+  records the threshold. Only when ``min_ellipsoid_distance_m`` is given.
 * ``passes`` (VI-A): each crossing of the obstacle plane x = ``pass_plane_x``; a pass succeeds when no
   body (quad, payload, cable) touched a static obstacle (truth collision events) within it.
 * ``longest_stall_s`` (point goals): the longest stretch of the window in which the quadrotor was slower than
@@ -31,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from mavp.eval.thesis import TWO_PEOPLE_MIN_FROM_LIMIT_M
 from onboard.model.geometry import ellipsoid_axes_from_cuboid
 
 BETA_O_M = 0.2
@@ -38,6 +43,8 @@ SERIES_PERIOD_S = 0.1
 STALL_SPEED_M_S = 0.1
 STALL_GOAL_M = 0.5
 REVERSAL_DEG = 20.0
+CLOSE_M = TWO_PEOPLE_MIN_FROM_LIMIT_M
+CLOSE_MERGE_S = 0.2
 
 
 def point_ellipsoid_distance(p: np.ndarray, center: np.ndarray, axes: np.ndarray) -> np.ndarray:
@@ -91,6 +98,19 @@ def command_reversals(u_deg: np.ndarray, threshold_deg: float = REVERSAL_DEG) ->
 def _episodes(mask: np.ndarray) -> int:
     m = mask.astype(int)
     return int(np.sum(np.diff(np.r_[0, m]) == 1))
+
+
+def close_approaches(t: np.ndarray, d: np.ndarray, below_m: float = CLOSE_M,
+                     merge_s: float = CLOSE_MERGE_S) -> int:
+    """Stretches of samples (t, d) with d < ``below_m``; a stretch that begins less than ``merge_s`` after the
+    last one ended is the same approach."""
+    idx = np.flatnonzero(np.asarray(d, float) < below_m)   # inf / nan (no obstacle) never count
+    if idx.size == 0:
+        return 0
+    t = np.asarray(t, float)
+    breaks = np.flatnonzero(np.diff(idx) > 1)                # the gaps between stretches of samples
+    gaps = t[idx[breaks + 1]] - t[idx[breaks]]               # last sample below -> first sample below again
+    return 1 + int(np.sum(gaps >= merge_s))
 
 
 def derive(truth: dict[str, Any], metrics: dict[str, Any], obstacles: Sequence[dict[str, Any]],
@@ -160,6 +180,8 @@ def derive(truth: dict[str, Any], metrics: dict[str, Any], obstacles: Sequence[d
         closest = np.minimum(closest, np.minimum(dq, dl))
     if sizes and np.isfinite(closest).any():
         res["min_ellipsoid_distance_m"] = float(closest.min())
+        res["close_approaches"] = close_approaches(tw, closest)
+        res["close_threshold_m"] = CLOSE_M
     if pass_plane_x is not None:
         static_cl = _static_clearance(pqw, plw, [o for o in obstacles if o.get("kind", "static") == "static"])
         res["passes"] = _passes(tw, pqw, pass_plane_x, metrics.get("collision_events") or [], static_cl)

@@ -281,12 +281,18 @@ def _study_vi_b2(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
         # so the table also says how many runs kept it and the median run's least separation
         minima = g.col("min_ellipsoid_distance_m")
         kept = sum(v >= limit for v in minima)
+        # None: a run derived before they were counted, so the group's total is unknown
+        approaches: list[int | None] = [r.get("close_approaches") for r in g.rows]
+        close: int | None = None
+        if approaches and all(n is not None for n in approaches):
+            close = sum(int(n or 0) for n in approaches)
         loops = [v for r in g.rows for v in ((r.get("series_loop") or {}).get("loop_ms") or []) if v is not None]
         solves = [v for r in g.rows for v in ((r.get("series_loop") or {}).get("solve_ms") or []) if v is not None]
         lm = sum(loops) / len(loops) if loops else None
         sm = sum(solves) / len(solves) if solves else None
         rows.append({"case": g.case, "variant": g.variant, "runs": g.n, "mission": g.min("mission_s"), "d": d,
                      "d_med": g.median("min_ellipsoid_distance_m"), "kept": f"{kept}/{len(minima)}",
+                     "close": close,
                      "collided": sum(collided(r) for r in g.rows), "loop": lm, "solve": sm,
                      "th_d": thesis.TWO_PEOPLE_MIN_FROM_LIMIT_M, "th_loop": thesis.LOOP_MEAN_MS,
                      "th_solve": thesis.SOLVE_MEAN_MS_N18_2OBS})
@@ -296,13 +302,15 @@ def _study_vi_b2(groups: list[Group], out: Path) -> tuple[str, list[Verdict]]:
                           f"collided", d is not None and d >= limit and rows[-1]["collided"] == 0))
     table = markdown_table(rows, (("case", "case"), ("variant", "plant"), ("runs", "runs"), ("mission", "flown [s]"),
                                   ("d", "min dist. to S_o [m]"), ("d_med", "median run's min [m]"),
-                                  ("kept", f"runs >= {limit} m"), ("th_d", "thesis [m]"),
+                                  ("kept", f"runs >= {limit} m"), ("close", f"approaches < {limit} m"),
+                                  ("th_d", "thesis [m]"),
                                   ("collided", "runs w/ collision"),
                                   ("loop", "loop mean [ms]"), ("th_loop", "thesis [ms]"), ("solve", "NMPC mean [ms]"),
                                   ("th_solve", "thesis [ms]")))
     f = _fig15(groups, out)
     note = (f"The thesis' {limit} m is the least separation of one real 150 s flight; ours is the least over every run "
-            f"of a group (the verdict), beside the median run's least separation and the runs that kept {limit} m. "
+            f"of a group (the verdict), beside the median run's least separation, the runs that kept {limit} m and how "
+            f"many times, over all runs, the separation fell below it (dips less than 0.2 s apart counted once). "
             f"Loop times are wall clock under lock-step on a shared 2-core machine.")
     return f"{table}\n\n{note}\n\n![Fig. 15]({f.name})", vs
 

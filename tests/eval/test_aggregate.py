@@ -11,7 +11,7 @@ import pytest
 
 from mavp.eval.aggregate import group_rows, load_rows, passes_succeeded, summarise
 from mavp.eval.campaign import Campaign
-from mavp.eval.derive import command_reversals, derive, point_ellipsoid_distance
+from mavp.eval.derive import close_approaches, command_reversals, derive, point_ellipsoid_distance
 from mavp.eval.report import write_campaign_report
 from mavp.schema import load_model
 
@@ -247,6 +247,31 @@ def test_derive_finds_passes_swing_and_the_closest_approach_to_a_walker() -> Non
     assert ev["min_ellipsoid_distance_m"] == pytest.approx(expected, abs=2e-3)
 
 
+def test_close_approaches_count_each_dip_below_the_thesis_separation_once() -> None:
+    t = np.arange(0.0, 10.0, 0.01)
+    d = np.full(t.shape, 1.0)
+    d[(t >= 1.0) & (t < 1.5)] = 0.30            # one approach ...
+    d[(t >= 1.55) & (t < 1.6)] = 0.34           # ... that wobbles back across the line 50 ms later: the same one
+    d[(t >= 4.0) & (t < 4.02)] = 0.10           # a second, brief one
+    d[(t >= 7.0) & (t < 7.5)] = 0.35            # at the line is not below it
+    d[t >= 9.0] = 0.2                           # a third, to the end
+    assert close_approaches(t, d) == 3
+    assert close_approaches(t, d, merge_s=0.01) == 4   # without the merge the wobble is a fourth
+    assert close_approaches(t, np.full(t.shape, np.inf)) == 0
+
+
+def test_derive_counts_the_close_approaches_to_a_walker() -> None:
+    t = np.arange(0.0, 6.0, 0.02)
+    y = 1.5 - 0.6 * np.abs(np.sin(np.pi * t / 3.0))   # a walker closes twice, to 0.9 m centre to centre
+    traj = [{"t_s": float(ti), "pos_enu_m": [0.0, 0.0, 1.5], "payload_pos_enu_m": [0.0, 0.0, 0.73],
+             "u": [0.0, 0.0, 0.0], "obstacles": {"p": [0.0, float(yi), 1.5]}} for ti, yi in zip(t, y, strict=True)]
+    metrics = {"mission_start_s": 0.0, "mission_end_s": float(t[-1]), "goal_enu_m": [1.0, 0.0, 1.5]}
+    obstacles = [{"name": "p", "kind": "path", "size_m": [0.5, 0.5, 1.8]}]
+    ev = derive({"trajectory": traj}, metrics, obstacles, ((-3, -1.5, 0), (3, 1.5, 2.6)))
+    assert ev["min_ellipsoid_distance_m"] == pytest.approx(0.9 - (np.sqrt(3) / 2 * 0.5 + 0.2), abs=2e-3)  # 0.267
+    assert ev["close_approaches"] == 2 and ev["close_threshold_m"] == 0.35
+
+
 def test_a_run_without_a_truth_record_counts_as_collided_not_as_clean(tmp_path: Path) -> None:
     _write_run(tmp_path, "N=18", {"N": 18}, "nominal", 0, 3.0, collisions=None,  # type: ignore[arg-type]
                extra={"outcome": "aborted: the simulator wrote no truth record (bridge exit code -9)"})
@@ -264,15 +289,17 @@ def test_two_people_report_judges_the_worst_run_and_says_how_many_runs_kept_the_
                                            "sets": [{"planner.refuge.enabled": False}]}]})
     for seed, d in enumerate([0.50, 0.40, 0.20, 0.60]):   # one run nearer than the thesis' 0.35 m
         _write_run(tmp_path, "planner=thesis", {"planner": "thesis"}, "nominal", seed, None,
-                   ev={"workspace_exits": 0, "min_ellipsoid_distance_m": d, "mission_s": 146.0})
+                   ev={"workspace_exits": 0, "min_ellipsoid_distance_m": d, "mission_s": 146.0,
+                       "close_approaches": 3 if d < 0.35 else 0})
     for seed, d in enumerate([0.36, 0.44, 0.40, 0.70]):
         _write_run(tmp_path, "planner=thesis", {"planner": "thesis"}, "mismatch", seed, None,
-                   ev={"workspace_exits": 0, "min_ellipsoid_distance_m": d, "mission_s": 146.0})
+                   ev={"workspace_exits": 0, "min_ellipsoid_distance_m": d, "mission_s": 146.0})  # derived before
     report = write_campaign_report(camp, tmp_path).read_text()
     verdicts = {v["target"].split(":")[0]: v for v in json.loads((tmp_path / "summary.json").read_text())["verdicts"]}
     nominal, mismatch = verdicts["planner=thesis, nominal"], verdicts["planner=thesis, mismatch"]
     assert nominal["met"] is False and nominal["ours"].startswith("0.20 m (3 of 4 runs >= 0.35 m)")
     assert mismatch["met"] is True and mismatch["ours"].startswith("0.36 m (4 of 4 runs >= 0.35 m)")
     # the table: least over the runs, the median run's least (0.45 of 0.20, 0.40, 0.50, 0.60), the runs that kept it
-    assert "| planner=thesis | nominal | 4 | 146.00 | 0.20 | 0.45 | 3/4 | 0.35 |" in report
-    assert "| planner=thesis | mismatch | 4 | 146.00 | 0.36 | 0.42 | 4/4 | 0.35 |" in report
+    # and how many times, over the runs, the separation fell below it (unknown for runs derived before the count)
+    assert "| planner=thesis | nominal | 4 | 146.00 | 0.20 | 0.45 | 3/4 | 3 | 0.35 |" in report
+    assert "| planner=thesis | mismatch | 4 | 146.00 | 0.36 | 0.42 | 4/4 | — | 0.35 |" in report
