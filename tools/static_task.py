@@ -3,6 +3,11 @@ look at how a planner change moves Table IV's tasks and the agile passes (README
 potential-field ellipsoid"; the whole stack's figures are `mavp eval`'s)::
 
     .venv/bin/python -m tools.static_task simple_task|slalom_task|agile_window|agile_bar ['{"planner": "changes"}']
+        [--substeps K] [--start-dz-m DZ]
+
+``--substeps K`` steps the plant K times per control period (the command held) and times a point goal at that
+resolution (period / K; session 23's 5 ms figures: K = 10); ``--start-dz-m`` starts that far above the
+scenario's start (the stack's take-off leaves the vehicle ~4.8 cm above the hover point).
 
 Prints the time to the goal (a point goal: the time after which the distance stays below 0.2 m) or the
 waypoints reached and passes flown (a waypoint goal), the least metric clearance of quadrotor, payload and
@@ -16,8 +21,8 @@ passes (+13.8 cm), the high bar 6 of 6 (+20.3 cm) with the swing-up and 0 with `
 
 from __future__ import annotations
 
+import argparse
 import json
-import sys
 
 import numpy as np
 
@@ -31,7 +36,7 @@ from sim_bridge.clearance import point_box_signed_distance, segment_box_signed_d
 from sim_bridge.plant import Plant
 
 
-def fly(name: str, changes: dict) -> str:
+def fly(name: str, changes: dict, substeps: int = 1, start_dz_m: float = 0.0) -> str:
     sc = load_scenario(name)
     veh = load_vehicle(sc.vehicle)
     ws = {"min_enu_m": sc.workspace.min_m, "max_enu_m": sc.workspace.max_m}
@@ -47,12 +52,16 @@ def fly(name: str, changes: dict) -> str:
         wps = [np.array(g.point_m, float)]
     else:
         raise SystemExit(f"{name}: needs a point or waypoints goal, not {g.kind}")
-    plant = Plant(veh, x0=hover_state(tuple(sc.start_enu_m)))
+    start = np.array(sc.start_enu_m, float) + np.array([0.0, 0.0, start_dz_m])
+    plant = Plant(veh, x0=hover_state(tuple(start)))
     lo, hi = np.array(sc.workspace.min_m), np.array(sc.workspace.max_m)
     t, i, worst, out, passes, last_x, d_goal = 0.0, 0, np.inf, 0.0, 0, plant.pos_enu_m[0], []
     while t < sc.duration_s and i < len(wps):
         plan = planner.solve(plant.x, wps[i], obs)
-        plant.step(plan.u0.as_array(), period)
+        for _ in range(substeps):
+            plant.step(plan.u0.as_array(), period / substeps)
+            if len(wps) == 1:
+                d_goal.append(float(np.linalg.norm(plant.pos_enu_m - wps[0])))
         t += period
         pq, pl = plant.pos_enu_m, plant.payload_pos_enu_m
         out = max(out, float(np.max(np.r_[lo - pq, pq - hi, lo - pl, pl - hi])))
@@ -66,18 +75,27 @@ def fly(name: str, changes: dict) -> str:
                 passes, last_x = passes + 1, pq[0]
             if np.linalg.norm(pq - wps[i]) < 0.2:
                 i += 1
-        else:
-            d_goal.append(float(np.linalg.norm(pq - wps[0])))
-            if t > 1.0 and all(d < 0.2 for d in d_goal[-20:]):
-                break
+        elif t > 1.0 and all(d < 0.2 for d in d_goal[-20 * substeps:]):
+            break
     if len(wps) == 1:
         above = np.flatnonzero(np.array(d_goal) >= 0.2)
         done = bool(d_goal) and d_goal[-1] < 0.2
-        res = f"time to goal {(above[-1] + 1) * period if len(above) else 0.0:.2f} s" if done else "goal not reached"
+        ttg = (above[-1] + 1) * period / substeps if len(above) else 0.0
+        res = f"time to goal {ttg:.{2 if substeps == 1 else 3}f} s" if done else "goal not reached"
     else:
         res = f"waypoints {i}/{len(wps)}, passes {passes}"
-    return f"{name} {json.dumps(changes)}: {res}, least clearance {worst * 100:+.1f} cm, outside {out * 100:.0f} cm"
+    how = (f" substeps {substeps}" if substeps > 1 else "") + (f" start +{start_dz_m:g} m" if start_dz_m else "")
+    return (f"{name} {json.dumps(changes)}{how}: {res}, least clearance {worst * 100:+.1f} cm, "
+            f"outside {out * 100:.0f} cm")
 
 
 if __name__ == "__main__":
-    print(fly(sys.argv[1], json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}), flush=True)
+    cli = argparse.ArgumentParser(prog="python -m tools.static_task")
+    cli.add_argument("scenario")
+    cli.add_argument("changes", nargs="?", default="{}", help="planner changes as JSON")
+    cli.add_argument("--substeps", type=int, default=1, help="plant steps per control period (timing resolution)")
+    cli.add_argument("--start-dz-m", type=float, default=0.0, help="start this far above the scenario's start")
+    a = cli.parse_args()
+    if a.substeps < 1:
+        cli.error("--substeps must be at least 1")
+    print(fly(a.scenario, json.loads(a.changes), a.substeps, a.start_dz_m), flush=True)
