@@ -2,19 +2,20 @@
 
     .venv/bin/python -m tools.avoidable RUN_DIR [RUN_DIR ...] [--lookback-s 1 2] [--horizon-s 3]
 
-For each look-back L it takes the simulator's true state L seconds before the event (``truth.json``; never
-before the mission start) and solves, to convergence (IPOPT, the planner's reference method), one plan of
-``--horizon-s`` seconds for the run's goal with everything known: the true plant's payload mass and cable
-length (``config/bridge.yaml``'s fidelity), every mover in a slot whatever its distance, and their true
-motion (constant velocity reflected at the walls, as the campaign's movers walk; the planner's own
-prediction, checked below). It tries the hover guess and guesses that tilt at the limit in eight directions
-and keeps the plan that needs the least slack. That plan is then flown open-loop on the true plant model
-against the movers' recorded centres, and judged as the campaign judges a run: contact (metric clearance of
-quadrotor, payload or cable to a true cuboid below 0) or exit (quadrotor or payload point more than 1 mm out
-of the workspace box). *Avoidable from L* means that plan has neither. Not modelled: wind, actuation lag and
-mocap noise (the mismatched plant's other effects), so an avoidable verdict on a mismatched run is one for
-its nominal counterpart with the true mass and cable. A local solver can miss a way out, so *not found* is
-not a proof that none exists. Prints one line per look-back and the prediction's largest error.
+For each look-back L it takes the simulator's true state L seconds before the event (``truth.json``; never before
+the mission start) and solves, to convergence (IPOPT, the planner's reference method), one plan of ``--horizon-s``
+seconds for the run's goal with everything known: the true plant's payload mass and cable length
+(``config/bridge.yaml``'s fidelity), every mover in a slot whatever its distance, and their true motion (constant
+velocity reflected at the walls, as the campaign's movers walk; the planner's own prediction, checked below). It
+tries the hover guess and guesses that tilt at the limit in eight directions. Each plan is flown open-loop on the
+true plant model against the movers' recorded centres and judged as the campaign judges a run: contact (metric
+clearance of quadrotor, payload or cable to a true cuboid below 0) or exit (quadrotor or payload point more than
+1 mm out of the workspace box); the plan that touches and leaves the room least is kept (then: the one that needs
+the least slack). *Avoidable from L* means it has neither over its horizon (what would come after is not judged).
+Not modelled: wind, actuation lag and mocap noise (the mismatched plant's other effects), so an avoidable verdict on
+a mismatched run is one for its nominal counterpart with the true mass and cable. A local solver can miss a way
+out, so *not found* is not a proof that none exists. Prints one line per look-back and the prediction's largest
+error.
 """
 
 from __future__ import annotations
