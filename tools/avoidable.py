@@ -38,6 +38,7 @@ from onboard.planner.config import load_planner_config
 from onboard.planner.metrics import clearance_m
 from onboard.planner.planner import Planner
 from onboard.planner.types import ObstacleEstimate
+from sim_bridge.fidelity import FidelityConfig
 
 EXIT_TOL_M = 1e-3       # as mavp.eval.derive's workspace exits
 GUESS_DIRECTIONS = 8
@@ -58,7 +59,7 @@ class Run:
     start: np.ndarray                # eq 28's p_start: where the mission began
     mission_start_s: float
     workspace: tuple[np.ndarray, np.ndarray]
-    vehicle: VehicleParams           # the true plant's (mass and cable scaled as flown)
+    vehicle: VehicleParams           # the true plant's (mass, cable and drag scaled as flown)
     planner_overrides: dict[str, Any]
 
 
@@ -71,10 +72,8 @@ def load_run(run_dir: Path) -> Run:
     sizes = {o["name"]: np.asarray(o["size_m"], float) for o in world["obstacles"]
              if o.get("kind", "static") != "static"}
     keep = [r for r in traj if all(n in (r.get("obstacles") or {}) for n in sizes)]
-    fid = bridge.get("fidelity") or {}
-    base = load_vehicle(bridge.get("vehicle") or onboard.get("vehicle", "bebop2"))
-    vehicle = base.replace(mass_payload_kg=base.mass_payload_kg * fid.get("payload_mass_scale", 1.0),
-                           cable_length_m=base.cable_length_m * fid.get("cable_length_scale", 1.0))
+    nominal = load_vehicle(bridge.get("vehicle") or onboard.get("vehicle", "bebop2"))
+    vehicle = FidelityConfig.model_validate(bridge.get("fidelity") or {}).true_vehicle(nominal)  # the plant's
     ws = world["workspace"]
     t0 = metrics.get("mission_start_s")
     if t0 is None:
