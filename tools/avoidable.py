@@ -130,12 +130,12 @@ def true_state(run: Run, i: int) -> np.ndarray:
 
 def mover_estimates(run: Run, i: int) -> list[ObstacleEstimate]:
     """Each mover's true centre and velocity at sample i (velocity by the one-sided difference that does not
-    straddle a reflection: the smaller change of the two)."""
+    straddle a reflection: the longer of the two, as a step that turns back at a wall is shortened)."""
     out = []
     for name, c in run.movers.items():
         back = (c[i] - c[i - 1]) / (run.t[i] - run.t[i - 1])
         fwd = (c[i + 1] - c[i]) / (run.t[i + 1] - run.t[i])
-        v = back if np.linalg.norm(back) <= np.linalg.norm(fwd) else fwd
+        v = back if np.linalg.norm(back) >= np.linalg.norm(fwd) else fwd
         out.append(ObstacleEstimate(name, c[i].copy(), v, run.sizes[name]))
     return out
 

@@ -7,9 +7,11 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -18,16 +20,16 @@ DT = 0.02
 
 
 def _run_dir(root: Path, hover: list[float], mover_start: list[float], mover_vel: list[float], t_contact: float,
-             t_end: float = 4.0) -> Path:
+             t_end: float = 4.0, path: Callable[[float], list[float]] | None = None) -> Path:
     """A flight that hovered at ``hover`` from t = 0 (the mission start) while one mover walked at constant
-    velocity; the contact event at ``t_contact`` as the simulator would have recorded it."""
+    velocity (or along ``path(t)``); the contact event at ``t_contact`` as the simulator would have recorded it."""
     d = root / "run"
     (d / "config").mkdir(parents=True)
     t = np.arange(0.0, t_end, DT)
     c0, v = np.array(mover_start), np.array(mover_vel)
     traj = [{"t_s": float(ti), "pos_enu_m": hover, "vel_enu_m_s": [0.0, 0.0, 0.0],
              "payload_pos_enu_m": [hover[0], hover[1], hover[2] - 0.77], "u": [0.0, 0.0, 0.0],
-             "obstacles": {"walker": (c0 + v * ti).tolist()}} for ti in t]
+             "obstacles": {"walker": path(float(ti)) if path else (c0 + v * ti).tolist()}} for ti in t]
     (d / "truth.json").write_text(json.dumps({"trajectory": traj}))
     (d / "metrics.json").write_text(json.dumps({
         "mission_start_s": 0.0, "mission_end_s": float(t[-1]), "goal_enu_m": hover,
@@ -74,3 +76,15 @@ def test_a_run_without_contact_or_exit_is_said_so(tmp_path: Path) -> None:
     m["collision_events"] = []
     (d / "metrics.json").write_text(json.dumps(m))
     assert "no contact with a mover and no workspace exit in the mission" in _oracle(d)
+
+
+def test_a_movers_velocity_is_not_taken_across_its_turn_at_a_wall(tmp_path: Path) -> None:
+    from tools.avoidable import load_run, mover_estimates
+
+    # at 1 m/s into the west wall, its footprint meeting it (x = -2.75) at t = 0.51 s, between two samples
+    d = _run_dir(tmp_path, [0.0, 0.0, 1.0], [0.0, 0.0, 0.9], [0.0, 0.0, 0.0], t_contact=3.0,
+                 path=lambda t: [-2.75 + abs(t - 0.51), 0.0, 0.9])
+    run = load_run(d)
+    i = int(np.argmin(np.abs(run.t - 0.52)))      # the step back from here straddles the turn: 0 m in 0.02 s
+    (ob,) = mover_estimates(run, i)
+    assert ob.vel_enu_m_s == pytest.approx([1.0, 0.0, 0.0], abs=1e-6)   # walking back out, at its speed
