@@ -149,17 +149,23 @@ def _planner(run: Run, horizon_s: float) -> Planner:
     return Planner(cfg, run.vehicle, progress=False)
 
 
-def _guesses(planner: Planner) -> list[np.ndarray | None]:
-    """None (the planner's own hover guess) and input sequences tilting at the limit, eight directions."""
+def tilt_inputs(planner: Planner, k: int = GUESS_DIRECTIONS) -> list[np.ndarray]:
+    """k input sequences U (3, N) that tilt at the limit for the first half of the horizon, then level, in evenly
+    spaced directions."""
     pr = planner.problem
     tilt = math.radians(planner.config.limits.tilt_max_deg)
-    out: list[np.ndarray | None] = [None]
-    for j in range(GUESS_DIRECTIONS):
-        a = 2 * math.pi * j / GUESS_DIRECTIONS
+    out = []
+    for j in range(k):
+        a = 2 * math.pi * j / k
         U = np.zeros((3, pr.N))
         U[:2, : pr.N // 2] = np.array([[tilt * math.cos(a)], [tilt * math.sin(a)]])
         out.append(np.clip(U, pr.u_lb[:, None], pr.u_ub[:, None]))
     return out
+
+
+def _guesses(planner: Planner) -> list[np.ndarray | None]:
+    """None (the planner's own hover guess) and input sequences tilting at the limit, eight directions."""
+    return [None, *tilt_inputs(planner)]
 
 
 def rollout(x0: np.ndarray, U: np.ndarray, dt: float, vehicle: VehicleParams) -> np.ndarray:
