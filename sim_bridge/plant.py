@@ -56,6 +56,10 @@ Physics (all effects off by default, see :class:`~sim_bridge.fidelity.FidelityCo
   (rigid mode: swing held at rest; slack mode: its horizontal and downward velocity are removed).
 * **Motors off**: the control force is cancelled exactly (input-model states and u set to zero, so
   F_u = [0, 0, m g], and w_q gets -m g e_z): airborne the vehicle falls, on the ground it rests.
+* **Ground idle** (motors on, standing on the floor, a climb command <= 0, as the autopilot holds it while
+  landed): thrust at spin-min, treated as motors off, so the input model rests instead of winding up against
+  the floor, and a take-off after any idle starts as one right after arming (ArduCopter relaxes its
+  controllers while landed).
 
 Orientation: the model's pitch and roll tilt the thrust about the ENU y and x axes (eq 3: pitch > 0
 accelerates +x, roll > 0 gives F_y = -m g tan(roll)). ``R = R_x(roll) R_y(pitch) R_z(yaw)`` (body FLU ->
@@ -341,7 +345,9 @@ class Plant:
             else:
                 self._fz_rejected = 0.0
             uu = u
-            if not self.motors_on:
+            # ground idle (module docstring): wound up against the floor, the input model made a take-off
+            # after 2.5 s of idle rise to 1.27 m instead of 1.08 m
+            if not self.motors_on or (self.on_ground and u[2] <= 0.0):
                 uu = np.zeros(NU)
                 self._set_xc(np.zeros(6))
                 w[2] -= self.vehicle.mass_total_kg * self.vehicle.gravity_m_s2

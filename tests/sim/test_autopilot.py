@@ -60,6 +60,23 @@ def test_take_off_hold_and_land_end_disarmed_on_the_floor():
     assert any("disarm" in t.lower() for _, t in s.ap.statustexts)
 
 
+@pytest.mark.parametrize("idle_s", [1.0, 2.5])
+def test_a_take_off_after_idling_on_the_floor_climbs_as_one_right_after_arming(idle_s: float) -> None:
+    # armed on the floor, the autopilot holds the climb command at -LAND_SPEED; the climb loop must not wind up
+    # against the floor (as ArduCopter relaxes its controllers while landed), or the later take-off overshoots
+    # (it rose to 1.27 m after 2.5 s of idle, against 1.10 m right after arming: a MAVSDK client's timing)
+    peaks = []
+    for wait in (0.0, idle_s):
+        s = Sim()
+        assert s.ap.set_mode(CopterMode.GUIDED).ok and s.ap.arm().ok
+        s.run(wait)
+        assert s.plant.on_ground
+        assert s.ap.takeoff(1.0).ok
+        peaks.append(max(p[2] for p in s.run(6.0)))
+    assert peaks[1] == pytest.approx(peaks[0], abs=0.01)
+    assert peaks[1] < 1.15
+
+
 def test_landing_descends_at_land_speed():
     s = Sim()
     s.ap.set_mode(CopterMode.GUIDED)
