@@ -16,13 +16,12 @@ planner's estimates, noise-free), predicted as it predicts them.
 
 ``--solver rti`` is the flown planner itself (refuge, deadlock breaker and all; it starts cold, from a hover guess).
 ``--solver ipopt`` solves every period to convergence, warm-started from its own shifted plan; ``--starts K`` (K >
-1) adds K - 1 guesses that tilt at the limit in evenly spaced directions and flies the plan of least objective
-(eq 26, slack priced in), or with ``--choose outcome`` the one predicted to touch a mover and leave the room
-least (the planner's own prediction of the movers; then the objective): either is a choice an onboard solver
-could make. With ipopt the refuge and
-the deadlock breaker are off (their state does not survive several starts): the thesis' NMPC, converged. Prints
-one line per run: the replay's least clearance to a mover, its largest excursion out of the room, and the solve
-times.
+1) adds K - 1 guesses that tilt at the limit in evenly spaced directions and flies the plan of least objective (eq
+26, slack priced in), or with ``--choose outcome`` the one predicted to touch a mover and leave the room least (the
+planner's own prediction of the movers; then the objective): either is a choice an onboard solver could make. With
+ipopt the refuge and the deadlock breaker are off (their state does not survive several starts): the thesis' NMPC,
+converged. Prints one line per run: the replay's least clearance to a mover, its largest excursion out of the room,
+and the solve times.
 """
 
 from __future__ import annotations

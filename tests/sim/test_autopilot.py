@@ -64,7 +64,7 @@ def test_take_off_hold_and_land_end_disarmed_on_the_floor():
 def test_a_take_off_after_idling_on_the_floor_climbs_as_one_right_after_arming(idle_s: float) -> None:
     # armed on the floor, the autopilot holds the climb command at -LAND_SPEED; the climb loop must not wind up
     # against the floor (as ArduCopter relaxes its controllers while landed), or the later take-off overshoots
-    # (it rose to 1.27 m after 2.5 s of idle, against 1.10 m right after arming: a MAVSDK client's timing)
+    # (it rose to 1.28 m after 2.5 s of idle, against 1.08 m right after arming: a MAVSDK client's timing)
     peaks = []
     for wait in (0.0, idle_s):
         s = Sim()
