@@ -177,10 +177,22 @@ def rollout(x0: np.ndarray, U: np.ndarray, dt: float, vehicle: VehicleParams) ->
     return X
 
 
+def judge(run: Run, t: float, x: np.ndarray) -> tuple[float, float]:
+    """(least metric clearance of state x to the movers' recorded cuboids at time t, how far its quadrotor or
+    payload point is out of the workspace box; <= 0: inside)."""
+    lo, hi = run.workspace
+    pq, pl = x[POS], payload_position(x, run.vehicle)
+    least = math.inf
+    for name, c in run.movers.items():
+        ci = np.array([np.interp(t, run.t, c[:, d]) for d in range(3)])
+        least = min(least, min(clearance_m(pq, pl, ci, run.sizes[name], run.vehicle.quad_radius_m,
+                                           run.vehicle.payload_radius_m).values()))
+    return least, float(np.max(np.r_[lo - pq, pq - hi, lo - pl, pl - hi]))
+
+
 def fly_open_loop(run: Run, i: int, x0: np.ndarray, U: np.ndarray, dt: float, substeps: int = 4
                   ) -> tuple[float, float]:
     """(least metric clearance to the movers' recorded cuboids, largest workspace excursion) of U from x0."""
-    lo, hi = run.workspace
     x, worst, out = x0.copy(), math.inf, 0.0
     for k in range(U.shape[1]):
         for _ in range(substeps):
@@ -188,12 +200,8 @@ def fly_open_loop(run: Run, i: int, x0: np.ndarray, U: np.ndarray, dt: float, su
         t = run.t[i] + (k + 1) * dt
         if t > run.t[-1]:
             break
-        pq, pl = x[POS], payload_position(x, run.vehicle)
-        for name, c in run.movers.items():
-            ci = np.array([np.interp(t, run.t, c[:, d]) for d in range(3)])
-            worst = min(worst, min(clearance_m(pq, pl, ci, run.sizes[name], run.vehicle.quad_radius_m,
-                                               run.vehicle.payload_radius_m).values()))
-        out = max(out, float(np.max(np.r_[lo - pq, pq - hi, lo - pl, pl - hi])))
+        clear, excursion = judge(run, t, x)
+        worst, out = min(worst, clear), max(out, excursion)
     return worst, out
 
 

@@ -38,13 +38,23 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from onboard.model import load_vehicle, payload_position, step
+from onboard.model import load_vehicle, step
 from onboard.model.layout import NX, POS
 from onboard.planner.config import load_planner_config
 from onboard.planner.metrics import clearance_m
 from onboard.planner.planner import Planner
 from onboard.planner.types import ObstacleEstimate, PlanResult
-from tools.avoidable import EXIT_TOL_M, Run, first_event, load_run, mover_estimates, rollout, tilt_inputs, true_state
+from tools.avoidable import (
+    EXIT_TOL_M,
+    Run,
+    first_event,
+    judge,
+    load_run,
+    mover_estimates,
+    rollout,
+    tilt_inputs,
+    true_state,
+)
 
 
 @dataclass(frozen=True)
@@ -139,7 +149,6 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
     i0 = max(1, min(int(np.searchsorted(run.t, t_from)), len(run.t) - 2))
     x, t = true_state(run, i0), float(run.t[i0])
     dt = planner.config.dt_s
-    lo, hi = run.workspace
     least, worst = math.inf, 0.0
     first_contact: float | None = None
     first_exit: float | None = None
@@ -173,16 +182,10 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
         for _ in range(substeps):
             x = step(x, u, dt / substeps, "rk4", run.vehicle)
             t += dt / substeps
-            pq, pl = x[POS], payload_position(x, run.vehicle)
-            for name, c in run.movers.items():
-                ci = np.array([np.interp(t, run.t, c[:, d]) for d in range(3)])
-                cl = min(clearance_m(pq, pl, ci, run.sizes[name], run.vehicle.quad_radius_m,
-                                     run.vehicle.payload_radius_m).values())
-                least = min(least, cl)
-                if cl < 0 and first_contact is None:
-                    first_contact = t
-            out = float(np.max(np.r_[lo - pq, pq - hi, lo - pl, pl - hi]))
-            worst = max(worst, out)
+            cl, out = judge(run, t, x)
+            least, worst = min(least, cl), max(worst, out)
+            if cl < 0 and first_contact is None:
+                first_contact = t
             if out > EXIT_TOL_M and first_exit is None:
                 first_exit = t
         periods += 1
