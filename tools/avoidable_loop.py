@@ -89,7 +89,7 @@ def _dotted(sets: list[str]) -> dict[str, object]:
 
 
 def flight_planner(run: Run, run_dir: Path, solver: str, horizon_s: float | None,
-                   ipopt_iterations: int | None = None, sets: Sequence[str] = ()) -> Planner:
+                   ipopt_iterations: int | None = None, sets: Sequence[str] = (), sqp_iterations: int = 10) -> Planner:
     """The flown planner's config (the run's overrides, then ``sets``) on the nominal model, with ``solver`` and
     ``horizon_s``."""
     cfg = load_planner_config().replace(**run.planner_overrides)
@@ -104,6 +104,9 @@ def flight_planner(run: Run, run_dir: Path, solver: str, horizon_s: float | None
         iters = ipopt_iterations or cfg.solver.ipopt_max_iterations
         changes.update(refuge={"enabled": False}, deadlock={"enabled": False},
                        solver={"method": "ipopt", "ipopt_max_iterations": iters})
+    elif solver == "sqp":
+        changes.update(refuge={"enabled": False}, deadlock={"enabled": False},
+                       solver={"method": "rti", "max_iterations": sqp_iterations})
     onboard = yaml.safe_load((run_dir / "config" / "onboard.yaml").read_text())
     return Planner(cfg.replace(**changes), load_vehicle(onboard.get("vehicle", "bebop2")), progress=False)
 
@@ -199,14 +202,14 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
 
 def replay_run(run_dir: Path, lookback_s: float, after_s: float, solver: str, starts: int,
                horizon_s: float | None, choose: str = "objective", ipopt_iterations: int | None = None,
-               progress: bool = False, sets: list[str] | None = None) -> str:
+               progress: bool = False, sets: list[str] | None = None, sqp_iterations: int = 10) -> str:
     metrics = json.loads((run_dir / "metrics.json").read_text())
     run = load_run(run_dir)
     ev = first_event(run, metrics)
     if ev is None:
         return f"{run_dir}: no contact with a mover and no workspace exit in the mission"
     t_e, what = ev
-    planner = flight_planner(run, run_dir, solver, horizon_s, ipopt_iterations, sets or [])
+    planner = flight_planner(run, run_dir, solver, horizon_s, ipopt_iterations, sets or [], sqp_iterations)
     t_from = max(run.mission_start_s, t_e - lookback_s)
     r = replay(run, run_dir, planner, solver, starts, t_from, t_e + after_s, choose=choose, progress=progress)
     m0 = run.mission_start_s
@@ -225,7 +228,10 @@ def main() -> None:
     cli.add_argument("runs", nargs="+", type=Path, help="run directories of mavp eval / mavp sim")
     cli.add_argument("--lookback-s", type=float, default=2.0)
     cli.add_argument("--after-s", type=float, default=1.0, help="judge the replay this long after the event")
-    cli.add_argument("--solver", choices=("rti", "ipopt"), default="ipopt")
+    cli.add_argument("--solver", choices=("rti", "sqp", "ipopt"), default="ipopt",
+                     help="rti: the flown planner; sqp: its Gauss-Newton SQP iterated (--sqp-iterations) with the "
+                          "refuge and the deadlock breaker off, as ipopt")
+    cli.add_argument("--sqp-iterations", type=int, default=10, help="sqp: SQP iterations a solve")
     cli.add_argument("--starts", type=int, default=1, help="ipopt: the warm start plus K - 1 tilt guesses")
     cli.add_argument("--horizon-s", type=float, default=None, help="default: the run's planner horizon")
     cli.add_argument("--choose", choices=("objective", "outcome"), default="objective",
@@ -241,7 +247,7 @@ def main() -> None:
         cli.error("--starts must be >= 1")
     for d in a.runs:
         print(replay_run(d, a.lookback_s, a.after_s, a.solver, a.starts, a.horizon_s, a.choose, a.ipopt_iterations,
-                         a.progress, a.sets), flush=True)
+                         a.progress, a.sets, a.sqp_iterations), flush=True)
 
 
 if __name__ == "__main__":

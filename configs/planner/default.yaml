@@ -104,6 +104,14 @@ swing_up:                   # ours: pump the payload's swing sideways while shor
   enabled: true             # clears (the high bar): at N = 18 a plan from a hover does not find the swing, stops
   range_m: 1.5              # the obstacle's centre at most this far ahead along the line to the goal
   offset_m: 0.5             # the goal's sideways offset, against the payload's sideways swing rate
+scout:                      # ours: while a person walks at the vehicle (the refuge's threat test), fly a 3 s
+  enabled: false            # plan searched from several starts on coarse stages (onboard/planner/scout.py)
+  horizon: 20               # coarse stages ...
+  dt_s: 0.15                # ... of 0.15 s: 3 s ahead
+  starts: 5                 # the previous plan shifted, and 4 guesses tilting at the limit (evenly spaced)
+  iterations: 5             # Gauss-Newton SQP iterations a start
+  guesses_per_period: 1     # tilt guesses tried each period, in turn (all of them when the search begins)
+  hold_s: 0.5               # flies on this long after the last threat [s]
 solver:
   method: rti               # Gauss-Newton RTI on a structured QP (HPIPM); "ipopt" is the reference
   max_iterations: 1         # SQP iterations per control period (1: real-time iteration)

@@ -254,6 +254,24 @@ class SwingUp(StrictModel):
                             "sideways swing rate [m]")
 
 
+class Scout(StrictModel):
+    """Ours, opt-in: while a person walks at the vehicle (the refuge's threat test, its ``lookahead_s``,
+    ``threat_m`` and ``min_speed_m_s``), fly a long-horizon plan searched from several starts on coarse stages
+    instead of the fine plan and the refuge (:mod:`onboard.planner.scout`)."""
+
+    enabled: bool = False
+    horizon: int = Field(default=20, ge=2, le=200, description="coarse stages")
+    dt_s: float = Field(default=0.15, gt=0, description="coarse stage length [s] (20 x 0.15 s: a 3 s horizon)")
+    starts: int = Field(default=5, ge=1, le=32, description="the previous plan shifted, plus starts - 1 guesses "
+                        "tilting at the limit in evenly spaced directions")
+    iterations: int = Field(default=5, ge=1, description="Gauss-Newton SQP iterations a start")
+    guesses_per_period: int = Field(
+        default=1, ge=1, description="tilt guesses tried each period beside the previous plan, in turn (all "
+        "starts - 1 when the search begins afresh); starts - 1: every guess every period")
+    hold_s: float = Field(default=0.5, ge=0, description="the scout flies on this long after the last threat, "
+                          "so a threat that comes and goes does not switch planners every period [s]")
+
+
 class SolverMethod(StrEnum):
     RTI = "rti"        # Gauss-Newton real-time iteration, structured QP (HPIPM)
     IPOPT = "ipopt"    # fully converged interior point on the multiple-shooting NLP (the reference)
@@ -333,6 +351,7 @@ class PlannerConfig(StrictModel):
     deadlock: Deadlock = Deadlock()
     refuge: Refuge = Refuge()
     swing_up: SwingUp = SwingUp()
+    scout: Scout = Scout()
     solver: Solver = Solver()
 
     def replace(self, **changes: object) -> PlannerConfig:

@@ -29,6 +29,7 @@ from onboard.model.geometry import ellipsoid_axes_from_cuboid
 from onboard.model.layout import NU, NX, POS, VEL
 from onboard.model.params import CABLE_LENGTH_INDEX, VehicleParams
 from onboard.planner import refuge, stall, swing_up
+from onboard.planner.scout import Scout, resample_inputs
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
 from onboard.planner.codegen import NumpyCall
@@ -96,6 +97,17 @@ class Planner:
         self._detour: tuple[np.ndarray, np.ndarray, int, np.ndarray, str] | None = None
         self._refuge: tuple[refuge.Refuge, np.ndarray] | None = None  # (the refuge, where the flight to it began)
         self._tilt_to_accel = self._input_map()
+        self._scout = self._make_scout() if config.scout.enabled else None
+        self._scout_hold = 0  # periods the scout flies on without a threat (scout.hold_s)
+
+    def _make_scout(self) -> Scout:
+        """The scout's coarse planner: this config on the scout's stages, solved by the Gauss-Newton SQP, with
+        the refuge, the deadlock breaker, the swing-up and the scout itself off."""
+        sc = self.config.scout
+        cfg = self.config.replace(horizon=sc.horizon, dt_s=sc.dt_s, refuge={"enabled": False},
+                                  deadlock={"enabled": False}, swing_up={"enabled": False}, scout={"enabled": False},
+                                  solver={"method": "rti", "max_iterations": sc.iterations})
+        return Scout(Planner(cfg, self.vehicle, progress=False), sc.starts, sc.guesses_per_period, self.config.dt_s)
 
     def _input_map(self) -> np.ndarray:
         """M (2, 2): horizontal velocity gained per unit [pitch, roll] command from hover (the one model's
@@ -134,6 +146,9 @@ class Planner:
         self._seed = None
         self._stalled = 0
         self._detour = None
+        self._scout_hold = 0
+        if self._scout is not None:
+            self._scout.reset()
 
     @property
     def consecutive_failures(self) -> int:
@@ -153,6 +168,12 @@ class Planner:
             raise PlannerInputError(f"cable length {length_m} m is not within 50 % of the configured "
                                     f"{l_cfg} m")
         self.problem.pv[CABLE_LENGTH_INDEX] = float(length_m)
+        if self._scout is not None:
+            self._scout.coarse.set_cable_length(length_m)
+
+    def rollout(self, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """X (16, N+1): inputs U (3, N) from x0 through the planner's model F (no external force)."""
+        return self._assess(x0, np.ascontiguousarray(U, float), None, None).X
 
     # --- one solve -------------------------------------------------------------------------------
     def solve(self, x0: np.ndarray, goal_enu_m: Vec3, obstacles: Sequence[ObstacleEstimate] = (),
@@ -181,6 +202,10 @@ class Planner:
             start = self._start
         self._goal = goal
         real_goal, own_weights = goal, weights
+        if self._scout is not None:
+            scouted = self._scouted(x0, goal, start, obstacles, weights, disturbance_n, t0)
+            if scouted is not None:
+                return scouted
         refuged = self._refuge_goal(x0, goal, obstacles) if self.config.refuge.enabled else None
         if refuged is not None:  # a person walking at the vehicle comes before any detour round structure
             self._detour = None
@@ -390,6 +415,59 @@ class Planner:
             return goal, ""
         return swing_up.pump_goal(goal, x0, length, su.offset_m), f", swing-up over {over[i][0].name}"
 
+    def _threats(self, x0: np.ndarray, obstacles: Sequence[ObstacleEstimate]
+                 ) -> tuple[list[ObstacleEstimate], list[np.ndarray], list[str]]:
+        """(the obstacles a refuge is scored against: people, and structure that nothing passes over or under
+        (infinite vertical axis); their horizontal S_o semi-axes; the names of the people walking at the
+        vehicle, :func:`onboard.planner.refuge.threats`)."""
+        rc = self.config.refuge
+        scored, axes = [], []
+        for o in obstacles:
+            ax = self._collision_axes(o)
+            if o.kind != "static" or np.isinf(ax[2]):
+                scored.append(o)
+                axes.append(ax[:2])
+        people = [(o, a) for o, a in zip(scored, axes, strict=True) if o.kind != "static"]
+        who = refuge.threats(x0[POS][:2], [o for o, _ in people], [a for _, a in people], self.problem.predict,
+                             rc.lookahead_s, rc.threat_m, rc.min_speed_m_s)
+        return scored, axes, who
+
+    def _scouted(self, x0: np.ndarray, goal: np.ndarray, start: np.ndarray,
+                 obstacles: Sequence[ObstacleEstimate], weights: dict[str, float] | None,
+                 disturbance_n: Sequence[float] | np.ndarray | None, t0: float) -> PlanResult | None:
+        """While a person walks at the vehicle, the scout's plan (:mod:`onboard.planner.scout`) resampled onto
+        this planner's stages, which it also warm-starts; None (the fine plan is flown): no threat, or none of
+        the scout's starts gave a fresh plan."""
+        assert self._scout is not None
+        pr, sc = self.problem, self.config.scout
+        if self._threats(x0, obstacles)[2]:
+            self._scout_hold = round(sc.hold_s / pr.dt)
+        elif self._scout.active and self._scout_hold > 0:
+            self._scout_hold -= 1
+        else:
+            self._scout.reset()
+            return None
+        fallback = None if self._prev_U is None else resample_inputs(self._prev_U, pr.dt, sc.horizon, sc.dt_s)
+        plan = self._scout.search(x0, goal, obstacles, start, weights, disturbance_n, fallback)
+        if not plan.status.fresh:
+            self._scout.reset()
+            return None
+        try:
+            sp = pr.parameters(x0, goal, start, obstacles, weights, disturbance_n)
+        except ValueError as exc:
+            raise PlannerInputError(str(exc)) from None
+        U = np.ascontiguousarray(resample_inputs(np.asarray(plan.u_traj).T, sc.dt_s, pr.N, pr.dt))
+        a = self._assess(x0, U, None, sp)
+        self._prev, self._prev_U, self._failures = Iterate(X=a.X, U=U, S=a.S), U, 0
+        self._refuge, self._detour, self._stalled = None, None, 0
+        physical = bool(np.max(a.S[:, 0]) > SLACK_TOL or pr.state_bound_violation(x0) > 1e-9)
+        return PlanResult(
+            u0=Setpoint.from_array(U[:, 0]), x_traj=_ro(a.X.T), u_traj=_ro(U.T), payload_traj=_ro(a.PL.T),
+            slack_traj=_ro(a.S.T), status=plan.status, iterations=plan.iterations,
+            solve_time_s=time.perf_counter() - t0, max_slack=float(np.max(a.S[:, 1:])), physical_violation=physical,
+            consecutive_failures=0, cost=a.J, max_defect=0.0, obstacles_used=sp.used, obstacles_dropped=sp.dropped,
+            message=f"scout {sc.horizon} x {sc.dt_s:g} s: {plan.message}")
+
     def _refuge_goal(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate]
                      ) -> tuple[np.ndarray, np.ndarray, str] | None:
         """(target, p_start, note) while a refuge from people walking at the vehicle is taken
@@ -398,15 +476,7 @@ class Planner:
         as much as the refuge held (a band, so the target does not flip between the two every cycle)."""
         rc, ws = self.config.refuge, self.config.workspace
         p = x0[POS][:2]
-        scored, axes = [], []
-        for o in obstacles:  # people, and structure that nothing passes over or under (infinite vertical axis)
-            ax = self._collision_axes(o)
-            if o.kind != "static" or np.isinf(ax[2]):
-                scored.append(o)
-                axes.append(ax[:2])
-        people = [(o, a) for o, a in zip(scored, axes, strict=True) if o.kind != "static"]
-        who = refuge.threats(p, [o for o, _ in people], [a for _, a in people], self.problem.predict,
-                             rc.lookahead_s, rc.threat_m, rc.min_speed_m_s)
+        scored, axes, who = self._threats(x0, obstacles)
         if not who:
             self._refuge = None
             return None

@@ -1,0 +1,114 @@
+"""A long-horizon, several-start search flown while people walk at the vehicle (ours, ``scout`` in the planner
+config).
+
+The flown NMPC sees 0.9 s ahead (N = 18, Δt = 0.05 s) and improves one plan a period from its own shifted
+warm start: a local method. Among several walkers that is where it failed (sessions 20-25): it dodged into
+a corner or against a wall, which a walker then closed. Replayed closed-loop from 2 s before such misses
+(``tools.avoidable_loop``), neither a converged solve, nor several starts, nor a 3 s horizon alone avoided
+them; a 3 s horizon *and* five starts did, on coarse stages as well as on fine ones.
+
+The scout is that search, made cheap: the same problem (one model, one objective, the same people and walls)
+on coarse stages (``horizon`` x ``dt_s``, by default 20 x 0.15 s = 3 s), solved by the Gauss-Newton SQP
+(``iterations`` a start) from its own previous plan, shifted, and from ``starts - 1`` guesses that tilt at the
+limit in evenly spaced directions for the first half of the horizon. The plan of least objective (eq 26, slack
+priced in) wins. While a person is a threat (the refuge's test, :func:`onboard.planner.refuge.threats`) the
+planner flies the scout's first input, its plan resampled onto the fine stages; it then warm-starts the fine
+planner, which takes over again when no one walks at the vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from onboard.model.layout import NU
+from onboard.planner.types import ObstacleEstimate, PlanResult, Vec3
+
+if TYPE_CHECKING:
+    from onboard.planner.planner import Planner
+
+
+def tilt_inputs(planner: Planner, k: int) -> list[np.ndarray]:
+    """k input sequences U (3, N) that tilt at the limit for the first half of the planner's horizon, then
+    level, in evenly spaced directions (the first along +pitch)."""
+    pr = planner.problem
+    tilt = math.radians(planner.config.limits.tilt_max_deg)
+    out = []
+    for j in range(k):
+        a = 2 * math.pi * j / k
+        U = np.zeros((NU, pr.N))
+        U[:2, : pr.N // 2] = np.array([[tilt * math.cos(a)], [tilt * math.sin(a)]])
+        out.append(np.clip(U, pr.u_lb[:, None], pr.u_ub[:, None]))
+    return out
+
+
+def shift_inputs(U: np.ndarray, dt_s: float, by_s: float) -> np.ndarray:
+    """U (3, N) on stages of ``dt_s`` moved ``by_s`` later in time (the plan made ``by_s`` ago, from now):
+    linear between stages, the last input held."""
+    N = U.shape[1]
+    i = np.clip(np.arange(N) + by_s / dt_s, 0.0, N - 1)       # each new stage's start, in old stages
+    lo = np.floor(i).astype(int)
+    hi = np.minimum(lo + 1, N - 1)
+    f = i - lo
+    return (1.0 - f) * U[:, lo] + f * U[:, hi]
+
+
+def resample_inputs(U: np.ndarray, dt_s: float, n: int, to_dt_s: float) -> np.ndarray:
+    """U (3, N) on stages of ``dt_s`` as n stages of ``to_dt_s`` (each takes the input at its middle; past
+    the end, the last input held)."""
+    idx = np.minimum(((np.arange(n) + 0.5) * to_dt_s / dt_s).astype(int), U.shape[1] - 1)
+    return U[:, idx]
+
+
+class Scout:
+    """The search on a coarse planner (built by :class:`onboard.planner.planner.Planner` from its own config:
+    refuge, deadlock breaker, swing-up and scout off, the scout's horizon and stage length)."""
+
+    def __init__(self, coarse: Planner, starts: int, guesses_per_period: int, period_s: float) -> None:
+        self.coarse = coarse
+        self.period_s = period_s
+        self.guesses_per_period = guesses_per_period
+        self._guesses = tilt_inputs(coarse, starts - 1)
+        self._plan: PlanResult | None = None   # the last period's chosen plan
+        self._next = 0                         # the tilt guess to try next
+
+    def reset(self) -> None:
+        """Forget the previous plan: the next search starts afresh (every start)."""
+        self._plan = None
+        self._next = 0
+
+    @property
+    def active(self) -> bool:
+        """The last period's search gave the plan (it has not been reset since)."""
+        return self._plan is not None
+
+    def search(self, x0: np.ndarray, goal: Vec3, obstacles: Sequence[ObstacleEstimate], start: Vec3,
+               weights: dict[str, float] | None, disturbance_n: Sequence[float] | np.ndarray | None,
+               fallback_u: np.ndarray | None = None) -> PlanResult:
+        """The best coarse plan from x0 (least objective, slack priced in, among the fresh ones): from the
+        previous one shifted by one period and ``guesses_per_period`` tilt guesses in turn; afresh, from
+        ``fallback_u`` (3, N_coarse), e.g. the fine plan resampled (else hover), and every tilt guess."""
+        c = self.coarse
+        seeds: list[np.ndarray | None]
+        if self._plan is None:
+            seeds = [fallback_u, *self._guesses]
+            self._next = 0
+        else:
+            seeds = [shift_inputs(np.asarray(self._plan.u_traj).T, c.problem.dt, self.period_s)]
+            for _ in range(min(self.guesses_per_period, len(self._guesses))):
+                seeds.append(self._guesses[self._next])
+                self._next = (self._next + 1) % len(self._guesses)
+        best: PlanResult | None = None
+        for U in seeds:
+            c.reset()
+            if U is not None:
+                c.seed_trajectory(c.rollout(x0, U).T, U.T)
+            p = c.solve(x0, goal, obstacles, start_enu_m=start, weights=weights, disturbance_n=disturbance_n)
+            if best is None or (p.status.fresh, -p.cost) > (best.status.fresh, -best.cost):
+                best = p
+        assert best is not None
+        self._plan = best if best.status.fresh else None
+        return best
