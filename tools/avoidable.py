@@ -37,6 +37,7 @@ from onboard.model.params import VehicleParams
 from onboard.planner.config import load_planner_config
 from onboard.planner.metrics import clearance_m
 from onboard.planner.planner import Planner
+from onboard.planner.scout import tilt_inputs
 from onboard.planner.types import ObstacleEstimate
 from sim_bridge.fidelity import FidelityConfig
 
@@ -143,29 +144,15 @@ def mover_estimates(run: Run, i: int) -> list[ObstacleEstimate]:
 def _planner(run: Run, horizon_s: float) -> Planner:
     base = load_planner_config().replace(**run.planner_overrides)
     n = max(2, round(horizon_s / base.dt_s))
-    cfg = base.replace(horizon=n, refuge={"enabled": False}, deadlock={"enabled": False},
+    cfg = base.replace(horizon=n, refuge={"enabled": False}, deadlock={"enabled": False}, scout={"enabled": False},
                        obstacles={"slots": max(1, len(run.sizes)), "detection_range_m": 100.0},
                        solver={"method": "ipopt"})
     return Planner(cfg, run.vehicle, progress=False)
 
 
-def tilt_inputs(planner: Planner, k: int = GUESS_DIRECTIONS) -> list[np.ndarray]:
-    """k input sequences U (3, N) that tilt at the limit for the first half of the horizon, then level, in evenly
-    spaced directions."""
-    pr = planner.problem
-    tilt = math.radians(planner.config.limits.tilt_max_deg)
-    out = []
-    for j in range(k):
-        a = 2 * math.pi * j / k
-        U = np.zeros((3, pr.N))
-        U[:2, : pr.N // 2] = np.array([[tilt * math.cos(a)], [tilt * math.sin(a)]])
-        out.append(np.clip(U, pr.u_lb[:, None], pr.u_ub[:, None]))
-    return out
-
-
 def _guesses(planner: Planner) -> list[np.ndarray | None]:
     """None (the planner's own hover guess) and input sequences tilting at the limit, eight directions."""
-    return [None, *tilt_inputs(planner)]
+    return [None, *tilt_inputs(planner, GUESS_DIRECTIONS)]
 
 
 def rollout(x0: np.ndarray, U: np.ndarray, dt: float, vehicle: VehicleParams) -> np.ndarray:

@@ -14,14 +14,16 @@ out of the workspace box). The planner knows what the flown one knew: the nomina
 ``vehicle``), the run's planner overrides, and the movers' true centres and velocities each period (the flown
 planner's estimates, noise-free), predicted as it predicts them.
 
-``--solver rti`` is the flown planner itself (refuge, deadlock breaker and all; it starts cold, from a hover guess).
-``--solver ipopt`` solves every period to convergence, warm-started from its own shifted plan; ``--starts K`` (K >
-1) adds K - 1 guesses that tilt at the limit in evenly spaced directions and flies the plan of least objective (eq
-26, slack priced in), or with ``--choose outcome`` the one predicted to touch a mover and leave the room least (the
-planner's own prediction of the movers; then the objective): either is a choice an onboard solver could make. With
-ipopt the refuge and the deadlock breaker are off (their state does not survive several starts): the thesis' NMPC,
-converged. Prints one line per run: the replay's least clearance to a mover, its largest excursion out of the room,
-and the solve times.
+``--solver rti`` is the flown planner itself (refuge, scout, deadlock breaker and all; it starts cold, from a hover
+guess). ``--solver ipopt`` solves every period to convergence, warm-started from its own shifted plan; ``--starts
+K`` (K > 1) adds K - 1 guesses that tilt at the limit in evenly spaced directions and flies the plan of least
+objective (eq 26, slack priced in), or with ``--choose outcome`` the one predicted to touch a mover and leave the
+room least (the planner's own prediction of the movers; then the objective): either is a choice an onboard solver
+could make. With ipopt (and sqp) the refuge, the deadlock breaker and the scout are off (their state does not
+survive several starts): the thesis' NMPC, converged. Prints one line per run: the replay's least clearance to a
+mover, its largest excursion out of the room, and the solve times. ``--solver sqp`` is ipopt's multi-start replaced
+by the flown Gauss-Newton SQP iterated ``--sqp-iterations`` times a start: with ``--horizon-s 3 --set dt_s=0.15``
+the scout's search (``planner.scout``) flown on its own coarse stages.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from onboard.model.layout import NX, POS
 from onboard.planner.config import load_planner_config
 from onboard.planner.metrics import clearance_m
 from onboard.planner.planner import Planner
+from onboard.planner.scout import tilt_inputs
 from onboard.planner.types import ObstacleEstimate, PlanResult
 from tools.avoidable import (
     EXIT_TOL_M,
@@ -52,7 +55,6 @@ from tools.avoidable import (
     load_run,
     mover_estimates,
     rollout,
-    tilt_inputs,
     true_state,
 )
 
@@ -102,17 +104,17 @@ def flight_planner(run: Run, run_dir: Path, solver: str, horizon_s: float | None
         changes["horizon"] = max(2, round(horizon_s / cfg.dt_s))
     if solver == "ipopt":
         iters = ipopt_iterations or cfg.solver.ipopt_max_iterations
-        changes.update(refuge={"enabled": False}, deadlock={"enabled": False},
+        changes.update(refuge={"enabled": False}, deadlock={"enabled": False}, scout={"enabled": False},
                        solver={"method": "ipopt", "ipopt_max_iterations": iters})
     elif solver == "sqp":
-        changes.update(refuge={"enabled": False}, deadlock={"enabled": False},
+        changes.update(refuge={"enabled": False}, deadlock={"enabled": False}, scout={"enabled": False},
                        solver={"method": "rti", "max_iterations": sqp_iterations})
     onboard = yaml.safe_load((run_dir / "config" / "onboard.yaml").read_text())
     return Planner(cfg.replace(**changes), load_vehicle(onboard.get("vehicle", "bebop2")), progress=False)
 
 
 def tilt_guesses(planner: Planner, x0: np.ndarray, k: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """:func:`tools.avoidable.tilt_inputs` (k directions) and their rollouts from x0 on the planner's own model:
+    """:func:`onboard.planner.scout.tilt_inputs` (k directions) and their rollouts from x0 on the planner's own model:
     (X (N+1, 16), U (N, 3)) each."""
     return [(rollout(x0, U, planner.problem.dt, planner.vehicle).T, U.T) for U in tilt_inputs(planner, k)]
 
@@ -230,7 +232,7 @@ def main() -> None:
     cli.add_argument("--after-s", type=float, default=1.0, help="judge the replay this long after the event")
     cli.add_argument("--solver", choices=("rti", "sqp", "ipopt"), default="ipopt",
                      help="rti: the flown planner; sqp: its Gauss-Newton SQP iterated (--sqp-iterations) with the "
-                          "refuge and the deadlock breaker off, as ipopt")
+                          "refuge, the deadlock breaker and the scout off, as ipopt")
     cli.add_argument("--sqp-iterations", type=int, default=10, help="sqp: SQP iterations a solve")
     cli.add_argument("--starts", type=int, default=1, help="ipopt: the warm start plus K - 1 tilt guesses")
     cli.add_argument("--horizon-s", type=float, default=None, help="default: the run's planner horizon")

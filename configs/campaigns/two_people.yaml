@@ -14,5 +14,5 @@ axes:
 # refuge). Separation is always measured from the thesis' S_o (beta_o = 0.2 m).
   - name: planner
     values: [thesis, people]
-    sets: [{planner.refuge.enabled: false}, {planner.obstacles.person_buffer_m: 0.35}]
+    sets: [{planner.refuge.enabled: false, planner.scout.enabled: false}, {planner.obstacles.person_buffer_m: 0.35}]
 variants: [nominal, mismatch]

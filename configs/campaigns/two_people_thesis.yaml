@@ -11,7 +11,7 @@ axes:
   - name: walkers
     values: [aware]
     sets: [{obstacles.0.keep_away_m: 1.0, obstacles.1.keep_away_m: 1.0}]
-  - name: planner                 # thesis: the refuge off (the default since session 13 has it on)
+  - name: planner                 # thesis: the refuge and the scout off (on by default since sessions 13, 26)
     values: [thesis, default]
-    sets: [{planner.refuge.enabled: false}, {}]
+    sets: [{planner.refuge.enabled: false, planner.scout.enabled: false}, {}]
 variants: [nominal, mismatch]

@@ -105,10 +105,11 @@ swing_up:                   # ours: pump the payload's swing sideways while shor
   range_m: 1.5              # the obstacle's centre at most this far ahead along the line to the goal
   offset_m: 0.5             # the goal's sideways offset, against the payload's sideways swing rate
 scout:                      # ours: while a person walks at the vehicle (the refuge's threat test), fly a 3 s
-  enabled: false            # plan searched from several starts on coarse stages (onboard/planner/scout.py)
+  enabled: true             # plan searched from several starts on coarse stages (onboard/planner/scout.py);
+                            # false: the refuge instead
   horizon: 20               # coarse stages ...
   dt_s: 0.15                # ... of 0.15 s: 3 s ahead
-  starts: 5                 # the previous plan shifted, and 4 guesses tilting at the limit (evenly spaced)
+  starts: 9                 # the previous plan shifted, and 8 guesses tilting at the limit (every 45 deg)
   iterations: 5             # Gauss-Newton SQP iterations a start
   guesses_per_period: 1     # tilt guesses tried each period, in turn (all of them when the search begins)
   hold_s: 0.5               # flies on this long after the last threat [s]

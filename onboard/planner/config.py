@@ -255,15 +255,16 @@ class SwingUp(StrictModel):
 
 
 class Scout(StrictModel):
-    """Ours, opt-in: while a person walks at the vehicle (the refuge's threat test, its ``lookahead_s``,
-    ``threat_m`` and ``min_speed_m_s``), fly a long-horizon plan searched from several starts on coarse stages
-    instead of the fine plan and the refuge (:mod:`onboard.planner.scout`)."""
+    """Ours, on by default (session 26): while a person walks at the vehicle (the refuge's threat test, its
+    ``lookahead_s``, ``threat_m`` and ``min_speed_m_s``), fly a long-horizon plan searched from several starts on
+    coarse stages instead of the fine plan and the refuge (:mod:`onboard.planner.scout`); off: the refuge then."""
 
-    enabled: bool = False
+    enabled: bool = True
     horizon: int = Field(default=20, ge=2, le=200, description="coarse stages")
     dt_s: float = Field(default=0.15, gt=0, description="coarse stage length [s] (20 x 0.15 s: a 3 s horizon)")
-    starts: int = Field(default=5, ge=1, le=32, description="the previous plan shifted, plus starts - 1 guesses "
-                        "tilting at the limit in evenly spaced directions")
+    starts: int = Field(default=9, ge=1, le=33, description="the previous plan shifted, plus starts - 1 guesses "
+                        "tilting at the limit in evenly spaced directions (8: every 45 deg; with 4, one of 32 "
+                        "recorded many_movers runs met a mover on the north wall that 8 directions avoid)")
     iterations: int = Field(default=5, ge=1, description="Gauss-Newton SQP iterations a start")
     guesses_per_period: int = Field(
         default=1, ge=1, description="tilt guesses tried each period beside the previous plan, in turn (all "

@@ -29,7 +29,6 @@ from onboard.model.geometry import ellipsoid_axes_from_cuboid
 from onboard.model.layout import NU, NX, POS, VEL
 from onboard.model.params import CABLE_LENGTH_INDEX, VehicleParams
 from onboard.planner import refuge, stall, swing_up
-from onboard.planner.scout import Scout, resample_inputs
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
 from onboard.planner.codegen import NumpyCall
@@ -37,6 +36,7 @@ from onboard.planner.config import PlannerConfig, SolverMethod
 from onboard.planner.nlp import IpoptMethod
 from onboard.planner.problem import NS, PlannerProblem, StageParameters
 from onboard.planner.rti import RtiMethod
+from onboard.planner.scout import Scout, resample_inputs
 from onboard.planner.types import SLACK_TOL, ObstacleEstimate, PlanResult, PlanStatus, Setpoint, Vec3
 
 

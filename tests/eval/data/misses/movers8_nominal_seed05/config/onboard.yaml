@@ -1,0 +1,24 @@
+vehicle: bebop2
+namespace: mavp1
+link: udpin://127.0.0.1:48095
+zenoh_connect:
+- tcp/127.0.0.1:37619
+zenoh_listen:
+- tcp/127.0.0.1:0
+rate_hz: 20.0
+planner_overrides:
+  horizon: 18
+  workspace:
+    min_enu_m:
+    - -3.0
+    - -1.5
+    - 0.0
+    max_enu_m:
+    - 3.0
+    - 1.5
+    - 2.6
+  dt_s: 0.05
+failsafe:
+  takeoff_altitude_m: 1.0
+log: /tmp/s25x/misses/runs/n_o=8/nominal/seed05/onboard.mcap
+lockstep: true

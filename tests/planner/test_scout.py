@@ -1,0 +1,79 @@
+"""The scout (onboard/planner/scout.py): its input shifts and resampling, and the planner flying its plan while a
+person walks at the vehicle, for its hold after, then the fine plan again. The closed-loop benefit, on two recorded
+misses, is tested in ``tests/eval/test_scout.py``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from onboard import model
+from onboard.planner.config import PlannerConfig
+from onboard.planner.planner import Planner
+from onboard.planner.scout import resample_inputs, shift_inputs, tilt_inputs
+
+from .conftest import person
+
+
+def test_inputs_shifted_by_a_third_of_a_stage_are_interpolated_and_by_a_whole_one_drop_the_first() -> None:
+    U = np.vstack([np.arange(5.0), 10 * np.arange(5.0), np.zeros(5)])
+    third = shift_inputs(U, 0.15, 0.05)
+    np.testing.assert_allclose(third[0], [1 / 3, 4 / 3, 7 / 3, 10 / 3, 4.0])   # the last input held
+    np.testing.assert_allclose(third[1], 10 * third[0])
+    whole = shift_inputs(U, 0.15, 0.15)
+    np.testing.assert_allclose(whole, np.concatenate([U[:, 1:], U[:, -1:]], axis=1))
+    np.testing.assert_allclose(shift_inputs(U, 0.15, 0.0), U)
+
+
+def test_coarse_inputs_resampled_onto_fine_stages_hold_each_coarse_input_for_its_stage() -> None:
+    U = np.vstack([np.arange(4.0), -np.arange(4.0), np.ones(4)])
+    fine = resample_inputs(U, 0.15, 18, 0.05)
+    assert fine.shape == (3, 18)
+    np.testing.assert_allclose(fine[0], np.repeat(np.arange(4.0), 3)[:12].tolist() + [3.0] * 6)  # held past the end
+    np.testing.assert_allclose(resample_inputs(U, 0.15, 4, 0.075)[0], [0.0, 0.0, 1.0, 1.0])  # by each middle
+
+
+def _scouting(cfg: PlannerConfig, **kw: object) -> PlannerConfig:
+    return cfg.replace(scout={**cfg.scout.model_dump(), "enabled": True, **kw})
+
+
+def test_the_tilt_guesses_are_at_the_limit_in_evenly_spaced_directions_for_half_the_horizon(small_config,
+                                                                                          vehicle) -> None:
+    pl = Planner(small_config.replace(horizon=20, dt_s=0.15), vehicle, progress=False)
+    guesses = tilt_inputs(pl, 4)
+    tilt = np.radians(small_config.limits.tilt_max_deg)
+    heads = np.array([g[:2, 0] for g in guesses])
+    np.testing.assert_allclose(np.linalg.norm(heads, axis=1), tilt)
+    np.testing.assert_allclose(heads @ heads.T / tilt**2, np.round(heads @ heads.T / tilt**2), atol=1e-12)  # 90 deg
+    assert all(np.all(g[:2, 10:] == 0) and np.all(g[2] == 0) for g in guesses)
+
+
+def test_the_planner_flies_the_scouts_plan_while_threatened_for_its_hold_after_then_its_own(small_config,
+                                                                                           vehicle) -> None:
+    cfg = _scouting(small_config, hold_s=0.1)
+    pl = Planner(cfg, vehicle, progress=False)
+    x = model.hover_state((1.5, 0.9, 1.2))
+    goal = (1.5, 0.9, 1.2)                   # hovering at the goal; a person walks along y = 0.9 at it from 3 m
+    r = pl.solve(x, goal, [person("w", -1.5, 0.9, vx=1.0)])
+    assert r.message.startswith("scout 20 x 0.15 s") and r.status.fresh
+    assert r.x_traj.shape == (cfg.horizon + 1, 16) and r.u_traj.shape == (cfg.horizon, 3)
+    coarse = pl._scout.coarse.problem
+    assert coarse.N == 20 and coarse.dt == pytest.approx(0.15)
+    scout_plan = pl._scout._plan
+    np.testing.assert_allclose(r.u_traj[0], scout_plan.u_traj[0])           # its first input is flown
+    np.testing.assert_allclose(r.u_traj[:3], np.repeat(scout_plan.u_traj[:1], 3, axis=0))  # for a whole coarse stage
+    # the fine plan is the scout's inputs through the one model (RK2, one step a 0.05 s stage)
+    np.testing.assert_allclose(r.x_traj[1], model.step(x, r.u_traj[0], cfg.dt_s, "rk2", vehicle), atol=1e-9)
+    assert r.x_traj[-1, 7] < 0.9 - 0.1       # already moving off the walker's line
+    gone = [person("w", -1.5, 0.9, vx=-1.0)]  # walking away: no threat, the scout's hold (2 periods), then not
+    notes = [pl.solve(x, goal, gone).message for _ in range(3)]
+    assert [n.startswith("scout") for n in notes] == [True, True, False]
+
+
+def test_without_a_threat_the_scout_stays_out_and_a_cable_length_reaches_its_model(small_config, vehicle) -> None:
+    pl = Planner(_scouting(small_config), vehicle, progress=False)
+    x = model.hover_state((0.0, 0.0, 1.0))
+    r = pl.solve(x, (2.0, 0.0, 1.0), [person("still", 0.0, 1.2)])   # standing: no threat
+    assert "scout" not in r.message and pl._scout._plan is None
+    pl.set_cable_length(0.8 * vehicle.cable_length_m)
+    assert pl._scout.coarse.cable_length_m == pytest.approx(0.8 * vehicle.cable_length_m)
