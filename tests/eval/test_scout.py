@@ -27,7 +27,7 @@ def _replay(d: Path, *args: str) -> tuple[float, float]:
 @pytest.mark.parametrize(("case", "miss"), [("movers8_nominal_seed05", "exit"), ("movers6_mismatch_seed02", "contact")])
 def test_the_scout_avoids_a_recorded_miss_the_planner_without_it_repeats(case: str, miss: str) -> None:
     d = MISSES / case
-    clearance, out = _replay(d)
+    clearance, out = _replay(d, "--set", "scout.enabled=false")   # the planner of then (bf1a18a)
     if miss == "exit":
         assert out > 10.0                 # as flown: 25.7 cm out of the room
     else:

@@ -23,7 +23,9 @@ def vehicle() -> VehicleParams:
 
 @pytest.fixture(scope="session")
 def small_config() -> PlannerConfig:
-    """The default config with two obstacle slots (fast to build) and a tight reference tolerance."""
+    """The default config with two obstacle slots (fast to build), a tight reference tolerance and the scout off:
+    these tests are of the fine planner's pieces, which the scout flies instead of while a person walks at the
+    vehicle (its own tests turn it on: test_scout.py)."""
     cfg = load_planner_config()
     return cfg.replace(obstacles={**cfg.obstacles.model_dump(), "slots": 2},
-                       solver={**cfg.solver.model_dump(), "tolerance": 1e-8})
+                       solver={**cfg.solver.model_dump(), "tolerance": 1e-8}, scout={"enabled": False})

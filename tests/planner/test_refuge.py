@@ -41,7 +41,9 @@ def test_the_refuge_is_off_the_persons_path_and_out_of_the_corner_it_walks_into(
 
 
 def _with_refuge(cfg: PlannerConfig, **kw: object) -> PlannerConfig:
-    return cfg.replace(refuge={**cfg.refuge.model_dump(), "enabled": True, **kw})
+    """The refuge on, and the scout off: the scout flies instead of the refuge while a person walks at the vehicle
+    (test_scout.py)."""
+    return cfg.replace(refuge={**cfg.refuge.model_dump(), "enabled": True, **kw}, scout={"enabled": False})
 
 
 def test_the_planner_flies_to_the_refuge_while_threatened_and_back_to_the_goal_after(small_config, vehicle) -> None:

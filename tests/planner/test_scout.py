@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from onboard import model
-from onboard.planner.config import PlannerConfig
+from onboard.planner.config import PlannerConfig, load_planner_config
 from onboard.planner.planner import Planner
 from onboard.planner.scout import resample_inputs, shift_inputs, tilt_inputs
 
@@ -77,3 +77,15 @@ def test_without_a_threat_the_scout_stays_out_and_a_cable_length_reaches_its_mod
     assert "scout" not in r.message and pl._scout._plan is None
     pl.set_cable_length(0.8 * vehicle.cable_length_m)
     assert pl._scout.coarse.cable_length_m == pytest.approx(0.8 * vehicle.cable_length_m)
+
+
+def test_the_default_planner_leaves_a_corner_a_person_walks_into_with_the_scout(vehicle) -> None:
+    # test_refuge's corner: the refuge needs the person's field scaled down to leave it; the scout, flying the
+    # default config (its field at full weight), leaves as well, clear of the person and inside the room
+    from .test_refuge import _cornered
+
+    cfg = load_planner_config()
+    assert cfg.scout.enabled                 # the default since session 26
+    out, closest, notes = _cornered(cfg, vehicle)
+    assert out <= 0.0 and closest > 0.3
+    assert sum(n.startswith("scout") for n in notes) >= 10 and not any("refuge" in n for n in notes)
