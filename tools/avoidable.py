@@ -155,15 +155,6 @@ def _guesses(planner: Planner) -> list[np.ndarray | None]:
     return [None, *tilt_inputs(planner, GUESS_DIRECTIONS)]
 
 
-def rollout(x0: np.ndarray, U: np.ndarray, dt: float, vehicle: VehicleParams) -> np.ndarray:
-    """X (16, N+1) of U from x0 through the planner's own discretisation (RK2, one step a stage)."""
-    X = np.zeros((NX, U.shape[1] + 1))
-    X[:, 0] = x0
-    for k in range(U.shape[1]):
-        X[:, k + 1] = step(X[:, k], U[:, k], dt, "rk2", vehicle)
-    return X
-
-
 def judge(run: Run, t: float, x: np.ndarray) -> tuple[float, float]:
     """(least metric clearance of state x to the movers' recorded cuboids at time t, how far its quadrotor or
     payload point is out of the workspace box; <= 0: inside)."""
@@ -227,7 +218,7 @@ def oracle(run_dir: Path, lookbacks_s: list[float], horizon_s: float) -> list[st
         for U in _guesses(planner):
             planner.reset()
             if U is not None:
-                planner.seed_trajectory(rollout(x0, U, planner.config.dt_s, run.vehicle).T, U.T)
+                planner.seed_trajectory(planner.rollout(x0, U).T, U.T)
             plan = planner.solve(x0, run.goal, obs, start_enu_m=run.start)
             clear, out = fly_open_loop(run, i, x0, np.asarray(plan.u_traj).T, planner.config.dt_s)
             key = (max(0.0, -clear) + max(0.0, out - EXIT_TOL_M), plan.max_slack)  # contact or exit first

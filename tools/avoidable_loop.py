@@ -54,7 +54,6 @@ from tools.avoidable import (
     judge,
     load_run,
     mover_estimates,
-    rollout,
     true_state,
 )
 
@@ -116,7 +115,7 @@ def flight_planner(run: Run, run_dir: Path, solver: str, horizon_s: float | None
 def tilt_guesses(planner: Planner, x0: np.ndarray, k: int) -> list[tuple[np.ndarray, np.ndarray]]:
     """:func:`onboard.planner.scout.tilt_inputs` (k directions) and their rollouts from x0 on the planner's own model:
     (X (N+1, 16), U (N, 3)) each."""
-    return [(rollout(x0, U, planner.problem.dt, planner.vehicle).T, U.T) for U in tilt_inputs(planner, k)]
+    return [(planner.rollout(x0, U).T, U.T) for U in tilt_inputs(planner, k)]
 
 
 def _shifted(plan: PlanResult) -> tuple[np.ndarray, np.ndarray]:

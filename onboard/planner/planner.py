@@ -449,8 +449,7 @@ class Planner:
             return None
         fallback = None if self._prev_U is None else resample_inputs(self._prev_U, pr.dt, sc.horizon, sc.dt_s)
         plan = self._scout.search(x0, goal, obstacles, start, weights, disturbance_n, fallback)
-        if not plan.status.fresh:
-            self._scout.reset()
+        if not plan.status.fresh:  # the scout has forgotten its plan: the next search begins afresh
             return None
         try:
             sp = pr.parameters(x0, goal, start, obstacles, weights, disturbance_n)
