@@ -41,6 +41,11 @@ class OnboardConfig(StrictModel):
     rate_hz: float = Field(20.0, gt=0.0, le=200.0)
     planner: str = "default"
     planner_overrides: dict[str, Any] = Field(default_factory=dict)
+    planner_budget_fraction: float | None = Field(
+        0.7, gt=0.0, le=1.0, description="real time: each planner solve gets this fraction of the control period "
+        "(unless the planner config sets solver.time_budget_s); the scout then tries as many of its starts as fit "
+        "and the rest in the following periods. Lock-step solves run to completion, so a seed repeats; None: no "
+        "budget in real time either")
     estimator: str = "kinematic"
     failsafe: FailsafeConfig = Field(default_factory=lambda: FailsafeConfig())
     guided_mode: Literal["GUIDED", "GUIDED_NOGPS"] = "GUIDED"
@@ -63,6 +68,14 @@ class OnboardConfig(StrictModel):
     inject_planner_overrun: tuple[tuple[float, float, float], ...] = Field(
         (), description="fault injection (tests, `mavp sim` faults): [start_s, end_s, extra_ms] windows on the "
         "mocap clock in which each planner step is delayed by extra_ms")
+
+    def planner_budget_s(self, planner_time_budget_s: float | None) -> float | None:
+        """The budget the loop hands each planner solve: ``planner_budget_fraction`` of the period in real time,
+        unless the planner config has its own (``planner_time_budget_s``, which then applies); lock-step: none
+        (the planner config's, if any, still applies inside the planner)."""
+        if self.lockstep or self.planner_budget_fraction is None or planner_time_budget_s is not None:
+            return None
+        return self.planner_budget_fraction / self.rate_hz
 
     @field_validator("namespace")
     @classmethod

@@ -128,6 +128,7 @@ class Onboard:
         self.scene = SceneLogger(self.log, pcfg, self.vehicle)  # Foxglove 3D scene at 10 Hz (no-op without a log)
         self.stats = LoopStats()
         self.period_s = 1.0 / config.rate_hz
+        self._planner_budget_s = config.planner_budget_s(pcfg.solver.time_budget_s)
         self.goal: np.ndarray | None = None
         self.goal_id = -1
         self.goal_orbit: wire.GoalOrbit | None = None   # a moving goal, evaluated every cycle (_move_goal)
@@ -492,7 +493,8 @@ class Onboard:
             lag = self.cfg.actuation_lag_s
             force = est_plan.disturbance_n if self.cfg.use_disturbance_estimate else None
             self._sync_cable_length(est_plan)
-            plan = self.planner.solve(est_plan.x, target, self._obstacles((now or 0.0) + lag), disturbance_n=force)
+            plan = self.planner.solve(est_plan.x, target, self._obstacles((now or 0.0) + lag), disturbance_n=force,
+                                      t_budget_s=self._planner_budget_s)
             extra = sum(x for a, b, x in self.cfg.inject_planner_overrun if a <= (now or 0.0) < b)
             if extra > 0:  # an injected fault: the planner step overruns
                 time.sleep(extra / 1000.0)

@@ -8,6 +8,8 @@ zenoh_listen: []
 zenoh_connect: [tcp/127.0.0.1:7447]      # the local zenohd (deploy/zenoh/companion-router.json5)
 rate_hz: 20
 planner: default
+planner_budget_fraction: 0.7             # each solve gets 0.7 of the period (35 ms at 20 Hz): the scout tries
+                                         # the starts that fit and the rest in the next periods; null: none
 estimator: kinematic
 guided_mode: GUIDED_NOGPS                # or GUIDED (needs the EKF origin set, docs/deploy.md)
 forward_mocap_hz: 40                     # VISION_POSITION_ESTIMATE to the EKF (VISO_TYPE 1)

@@ -42,12 +42,15 @@ def eval_campaign(
     (out / "campaign.json").write_text(json.dumps(camp.model_dump(mode="json"), indent=1))
     stats: dict[str, object] = {"runs": len(specs), "flown": 0, "skipped": len(specs), "failed": [], "wall_s": 0.0}
     if not report_only:
-        stats = run_all(specs, out, jobs=jobs, pass_plane_x=0.0 if camp.study == "VI-A" else None,
-                        progress=progress)
-        if camp.study == "V-B" and pregenerated:
-            from mavp.eval.pregen import run_pregenerated
+        from mavp.sim.termination import sigterm_as_exit
 
-            run_pregenerated(camp, path, out, progress=progress)
+        with sigterm_as_exit(workers=True):  # a SIGTERM stops the runs being flown (mavp.sim.termination)
+            stats = run_all(specs, out, jobs=jobs, pass_plane_x=0.0 if camp.study == "VI-A" else None,
+                            progress=progress)
+            if camp.study == "V-B" and pregenerated:
+                from mavp.eval.pregen import run_pregenerated
+
+                run_pregenerated(camp, path, out, progress=progress)
         _log_wall(out, stats)
     done: list[Path] = []
     if rederive:

@@ -24,6 +24,7 @@ from typing import Any
 
 from mavp.eval.campaign import RunSpec
 from mavp.eval.derive import derive
+from mavp.sim.termination import exit_on_sigterm
 
 REQUIRED_KEYS = ("scenario", "seed", "outcome", "reached_goal", "time_to_goal_s", "collisions",
                  "workspace_breaches", "min_clearance_m", "planner", "loop")
@@ -134,7 +135,8 @@ def run_all(specs: list[RunSpec], out_dir: Path, jobs: int = 2, pass_plane_x: fl
     columns = (TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                TextColumn("eta"), TimeRemainingColumn(), TextColumn("{task.fields[last]}"))
     with Progress(*columns, disable=not progress, transient=False) as bar, \
-            ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=mp.get_context("spawn")) as pool:
+            ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=mp.get_context("spawn"),
+                                initializer=exit_on_sigterm) as pool:
         task = bar.add_task(f"{out_dir.name}", total=len(todo), completed=0, last=f"({skipped} done before)")
         pending: dict[Future[dict[str, Any]], RunSpec] = {}
         queue = list(todo)

@@ -22,13 +22,15 @@ def sim(
     """Start bridge, onboard and ground as separate processes, fly SCENARIO, stop them, write DIR/metrics.json."""
     from mavp.sim.run import run_scenario
     from mavp.sim.scenario import load_scenario
+    from mavp.sim.termination import sigterm_as_exit
 
     try:
         sc = load_scenario(scenario)
     except ConfigError as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2) from None
-    m = run_scenario(sc, out, seed=seed, lockstep=lockstep, quiet=quiet)
+    with sigterm_as_exit():  # a SIGTERM stops the run's three processes too (mavp.sim.termination)
+        m = run_scenario(sc, out, seed=seed, lockstep=lockstep, quiet=quiet)
     summary = {k: m[k] for k in ("scenario", "seed", "outcome", "reached_goal", "time_to_goal_s", "collisions",
                                  "workspace_breaches", "min_clearance_m")}
     typer.echo(json.dumps(summary, indent=1))

@@ -203,7 +203,7 @@ class Planner:
         self._goal = goal
         real_goal, own_weights = goal, weights
         if self._scout is not None:
-            scouted = self._scouted(x0, goal, start, obstacles, weights, disturbance_n, t0)
+            scouted = self._scouted(x0, goal, start, obstacles, weights, disturbance_n, t0, t_budget_s)
             if scouted is not None:
                 return scouted
         refuged = self._refuge_goal(x0, goal, obstacles) if self.config.refuge.enabled else None
@@ -434,10 +434,12 @@ class Planner:
 
     def _scouted(self, x0: np.ndarray, goal: np.ndarray, start: np.ndarray,
                  obstacles: Sequence[ObstacleEstimate], weights: dict[str, float] | None,
-                 disturbance_n: Sequence[float] | np.ndarray | None, t0: float) -> PlanResult | None:
+                 disturbance_n: Sequence[float] | np.ndarray | None, t0: float,
+                 t_budget_s: float | None) -> PlanResult | None:
         """While a person walks at the vehicle, the scout's plan (:mod:`onboard.planner.scout`) resampled onto
         this planner's stages, which it also warm-starts; None (the fine plan is flown): no threat, or none of
-        the scout's starts gave a fresh plan."""
+        the scout's starts gave a fresh plan. The search gets the solve's budget (``t_budget_s``, else the
+        config's) less the time spent so far."""
         assert self._scout is not None
         pr, sc = self.problem, self.config.scout
         if self._threats(x0, obstacles)[2]:
@@ -448,7 +450,11 @@ class Planner:
             self._scout.reset()
             return None
         fallback = None if self._prev_U is None else resample_inputs(self._prev_U, pr.dt, sc.horizon, sc.dt_s)
-        plan = self._scout.search(x0, goal, obstacles, start, weights, disturbance_n, fallback)
+        budget = t_budget_s if t_budget_s is not None else self.config.solver.time_budget_s
+        left = None if budget is None else budget - (time.perf_counter() - t0)
+        plan = self._scout.search(x0, goal, obstacles, start, weights, disturbance_n, fallback, left)
+        tried = self._scout.tried
+        cut = f", {tried} of {self._scout.offered} starts in the budget" if tried < self._scout.offered else ""
         if not plan.status.fresh:  # the scout has forgotten its plan: the next search begins afresh
             return None
         try:
@@ -462,10 +468,10 @@ class Planner:
         physical = bool(np.max(a.S[:, 0]) > SLACK_TOL or pr.state_bound_violation(x0) > 1e-9)
         return PlanResult(
             u0=Setpoint.from_array(U[:, 0]), x_traj=_ro(a.X.T), u_traj=_ro(U.T), payload_traj=_ro(a.PL.T),
-            slack_traj=_ro(a.S.T), status=plan.status, iterations=plan.iterations,
+            slack_traj=_ro(a.S.T), status=PlanStatus.TIME_BUDGET if cut else plan.status, iterations=plan.iterations,
             solve_time_s=time.perf_counter() - t0, max_slack=float(np.max(a.S[:, 1:])), physical_violation=physical,
             consecutive_failures=0, cost=a.J, max_defect=0.0, obstacles_used=sp.used, obstacles_dropped=sp.dropped,
-            message=f"scout {sc.horizon} x {sc.dt_s:g} s: {plan.message}")
+            message=f"scout {sc.horizon} x {sc.dt_s:g} s: {plan.message}{cut}")
 
     def _refuge_goal(self, x0: np.ndarray, goal: np.ndarray, obstacles: Sequence[ObstacleEstimate]
                      ) -> tuple[np.ndarray, np.ndarray, str] | None:

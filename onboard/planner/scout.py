@@ -14,11 +14,17 @@ limit in evenly spaced directions for the first half of the horizon. The plan of
 priced in) wins. While a person is a threat (the refuge's test, :func:`onboard.planner.refuge.threats`) the
 planner flies the scout's first input, its plan resampled onto the fine stages; it then warm-starts the fine
 planner, which takes over again when no one walks at the vehicle.
+
+In real time a solve may be given a budget (the onboard loop's ``planner_budget_fraction`` of the period): the
+starts are then tried in order while the time left holds one more, and the guesses a search could not try are
+the next ones in turn, so a search begun afresh goes on over the following periods instead of overrunning its
+first. Lock-step solves have no budget: every start, so that a seed repeats.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -74,6 +80,7 @@ class Scout:
         self._guesses = tilt_inputs(coarse, starts - 1)
         self._plan: PlanResult | None = None   # the last period's chosen plan
         self._next = 0                         # the tilt guess to try next
+        self.tried = self.offered = 0          # the last search's starts: tried, and offered before a budget
 
     def reset(self) -> None:
         """Forget the previous plan: the next search starts afresh (every start)."""
@@ -87,28 +94,44 @@ class Scout:
 
     def search(self, x0: np.ndarray, goal: Vec3, obstacles: Sequence[ObstacleEstimate], start: Vec3,
                weights: dict[str, float] | None, disturbance_n: Sequence[float] | np.ndarray | None,
-               fallback_u: np.ndarray | None = None) -> PlanResult:
+               fallback_u: np.ndarray | None = None, t_budget_s: float | None = None) -> PlanResult:
         """The best coarse plan from x0 (least objective, slack priced in, among the fresh ones): from the
         previous one shifted by one period and ``guesses_per_period`` tilt guesses in turn; afresh, from
-        ``fallback_u`` (3, N_coarse), e.g. the fine plan resampled (else hover), and every tilt guess."""
+        ``fallback_u`` (3, N_coarse), e.g. the fine plan resampled (else hover), and every tilt guess.
+
+        ``t_budget_s`` (real time): the starts are tried in that order while the time left holds another start
+        as long as the longest so far (the first always; each start's SQP gets the time left). Guesses not
+        tried are the next ones in turn, so a cut fresh search goes on over the following periods. None: every
+        start (lock-step: a seed repeats). :attr:`tried` says how many starts the last search tried."""
         c = self.coarse
-        seeds: list[np.ndarray | None]
+        t0 = time.perf_counter()
+        seeds: list[tuple[np.ndarray | None, bool]]   # (inputs, a tilt guess: the turn moves on when tried)
         if self._plan is None:
-            seeds = [fallback_u, *self._guesses]
             self._next = 0
+            seeds = [(fallback_u, False)] + [(None, True)] * len(self._guesses)
         else:
-            seeds = [shift_inputs(np.asarray(self._plan.u_traj).T, c.problem.dt, self.period_s)]
-            for _ in range(min(self.guesses_per_period, len(self._guesses))):
-                seeds.append(self._guesses[self._next])
-                self._next = (self._next + 1) % len(self._guesses)
+            shifted = shift_inputs(np.asarray(self._plan.u_traj).T, c.problem.dt, self.period_s)
+            seeds = [(shifted, False)] + [(None, True)] * min(self.guesses_per_period, len(self._guesses))
         best: PlanResult | None = None
-        for U in seeds:
+        longest, self.tried = 0.0, 0
+        for U, is_guess in seeds:
+            left = None if t_budget_s is None else t_budget_s - (time.perf_counter() - t0)
+            if left is not None and self.tried > 0 and left < longest:
+                break
+            if is_guess:
+                U = self._guesses[self._next]
+                self._next = (self._next + 1) % len(self._guesses)
+            t_start = time.perf_counter()
             c.reset()
             if U is not None:
                 c.seed_trajectory(c.rollout(x0, U).T, U.T)
-            p = c.solve(x0, goal, obstacles, start_enu_m=start, weights=weights, disturbance_n=disturbance_n)
+            p = c.solve(x0, goal, obstacles, start_enu_m=start, t_budget_s=left, weights=weights,
+                        disturbance_n=disturbance_n)
+            self.tried += 1
+            longest = max(longest, time.perf_counter() - t_start)
             if best is None or (p.status.fresh, -p.cost) > (best.status.fresh, -best.cost):
                 best = p
         assert best is not None
         self._plan = best if best.status.fresh else None
+        self.offered = len(seeds)
         return best

@@ -89,3 +89,34 @@ def test_the_default_planner_leaves_a_corner_a_person_walks_into_with_the_scout(
     out, closest, notes = _cornered(cfg, vehicle)
     assert out <= 0.0 and closest > 0.3
     assert sum(n.startswith("scout") for n in notes) >= 10 and not any("refuge" in n for n in notes)
+
+
+def test_a_budget_cuts_the_search_to_the_starts_that_fit_and_the_untried_guesses_come_next(small_config,
+                                                                                          vehicle) -> None:
+    # real time: the first start always, the rest while the time left holds one more; the guesses a cut search
+    # did not try are the next in turn (tried one a period beside the previous plan), none skipped
+    pl = Planner(_scouting(small_config, starts=5, guesses_per_period=1), vehicle, progress=False)
+    x = model.hover_state((1.5, 0.9, 1.2))
+    walker = [person("w", -1.5, 0.9, vx=1.0)]
+    r = pl.solve(x, (1.5, 0.9, 1.2), walker, t_budget_s=1e-6)          # afresh: the fine plan's start only
+    sc = pl._scout
+    assert (sc.tried, sc.offered, sc._next) == (1, 5, 0)
+    assert r.status.name == "TIME_BUDGET" and r.message.endswith(", 1 of 5 starts in the budget")
+    assert r.iterations == 1                 # its SQP cut after one iteration too (the config's are 5)
+    r = pl.solve(x, (1.5, 0.9, 1.2), walker)                           # no budget: the shifted plan and guess 0
+    assert (sc.tried, sc.offered, sc._next) == (2, 2, 1) and "in the budget" not in r.message
+    assert r.status.fresh and r.status.name != "TIME_BUDGET"
+    sc.reset()
+    pl.solve(x, (1.5, 0.9, 1.2), walker)                               # afresh, no budget: every start
+    assert (sc.tried, sc.offered, sc._next) == (5, 5, 0)
+
+
+def test_the_onboard_loop_budgets_real_time_solves_only() -> None:
+    from onboard.config import OnboardConfig
+
+    assert OnboardConfig(rate_hz=20.0).planner_budget_s(None) == pytest.approx(0.035)    # 0.7 of 50 ms
+    assert OnboardConfig(rate_hz=20.0, lockstep=True).planner_budget_s(None) is None    # a seed repeats
+    assert OnboardConfig(planner_budget_fraction=None).planner_budget_s(None) is None
+    assert OnboardConfig().planner_budget_s(0.02) is None    # the planner config's own budget applies instead
+    with pytest.raises(ValueError):
+        OnboardConfig(planner_budget_fraction=1.5)
