@@ -68,6 +68,9 @@ class OnboardConfig(StrictModel):
     inject_planner_overrun: tuple[tuple[float, float, float], ...] = Field(
         (), description="fault injection (tests, `mavp sim` faults): [start_s, end_s, extra_ms] windows on the "
         "mocap clock in which each planner step is delayed by extra_ms")
+    inject_planner_error: tuple[tuple[float, float], ...] = Field(
+        (), description="fault injection (tests, `mavp sim` faults): [start_s, end_s] windows on the mocap clock "
+        "in which each planner step raises")
 
     def planner_budget_s(self, planner_time_budget_s: float | None) -> float | None:
         """The budget the loop hands each planner solve: ``planner_budget_fraction`` of the period in real time,

@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import math
 import queue
+import sys
 import threading
 import time
+import traceback
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
@@ -158,6 +160,9 @@ class Onboard:
         self._sim_t = 0.0
         self.vision_send_errors = 0
         self._last_overrun_event = -math.inf
+        self._raised_in_a_row = 0          # planner solves that raised, in a row (counted as failures)
+        self._raised_now: str | None = None  # this cycle's solve raised this (logged with the cycle)
+        self._last_raised_event = -math.inf
 
     # --- goal validation (runs on a Zenoh thread) ----------------------------------------------------
     def _validate_goal(self, goal: wire.GoalRequest) -> str | None:
@@ -454,7 +459,8 @@ class Onboard:
         inputs = Inputs(
             t_s=now if now is not None else time.monotonic(), autopilot_mode=tel.mode, armed=tel.armed,
             landed=tel.landed, altitude_m=float(est.pos_enu_m[2]) if est is not None else None,
-            mocap_age_s=self._mocap_age_s(now), planner_failures=self.planner.consecutive_failures,
+            mocap_age_s=self._mocap_age_s(now),
+            planner_failures=max(self.planner.consecutive_failures, self._raised_in_a_row),
             ground_link_age_s=link_age, goal_reached=goal_reached, has_goal=has_goal,
             outside_workspace_m=outside, battery_low=0 <= tel.battery_remaining_pct < 15, command=cmd,
             speed_m_s=float(np.linalg.norm(est.vel_enu_m_s)) if est is not None else 0.0,
@@ -483,6 +489,7 @@ class Onboard:
 
         setpoint: Setpoint | None = None
         plan: PlanResult | None = None
+        self._raised_now = None
         if decision.setpoint is SetpointSource.LEVEL_HOLD:
             setpoint = self._hold_setpoint(now)
         elif decision.setpoint in (SetpointSource.PLANNER, SetpointSource.POSITION_HOLD) and est is not None:
@@ -493,18 +500,26 @@ class Onboard:
             lag = self.cfg.actuation_lag_s
             force = est_plan.disturbance_n if self.cfg.use_disturbance_estimate else None
             self._sync_cable_length(est_plan)
-            plan = self.planner.solve(est_plan.x, target, self._obstacles((now or 0.0) + lag), disturbance_n=force,
-                                      t_budget_s=self._planner_budget_s)
-            extra = sum(x for a, b, x in self.cfg.inject_planner_overrun if a <= (now or 0.0) < b)
-            if extra > 0:  # an injected fault: the planner step overruns
-                time.sleep(extra / 1000.0)
-            self.stats.solve_ms.append(plan.solve_time_s * 1e3)
-            if not plan.status.fresh:
-                self.stats.planner_failures += 1
-            setpoint = plan.u0
-            self.last_plan = plan
-            if plan.status.fresh:
-                self._tail = (now or 0.0, plan.u_traj.copy())
+            try:
+                if any(a <= (now or 0.0) < b for a, b in self.cfg.inject_planner_error):
+                    raise RuntimeError("injected planner fault")
+                plan = self.planner.solve(est_plan.x, target, self._obstacles((now or 0.0) + lag),
+                                          disturbance_n=force, t_budget_s=self._planner_budget_s)
+            except Exception as exc:  # a planner fault must not end the process in flight: a failed solve
+                self._planner_raised(now, exc)
+                setpoint = self._hold_setpoint(now)
+            else:
+                self._raised_in_a_row, self._raised_now = 0, None
+                extra = sum(x for a, b, x in self.cfg.inject_planner_overrun if a <= (now or 0.0) < b)
+                if extra > 0:  # an injected fault: the planner step overruns
+                    time.sleep(extra / 1000.0)
+                self.stats.solve_ms.append(plan.solve_time_s * 1e3)
+                if not plan.status.fresh:
+                    self.stats.planner_failures += 1
+                setpoint = plan.u0
+                self.last_plan = plan
+                if plan.status.fresh:
+                    self._tail = (now or 0.0, plan.u_traj.copy())
         sent = False
         if setpoint is not None and self._yaw_ned is not None:
             error = refused = ""
@@ -549,6 +564,19 @@ class Onboard:
         # lock-step: advance simulated time once there is a flight (or an armed vehicle to take over)
         self._stepping = self._stepping or decision.state is not FlightState.IDLE or tel.armed
         return decision
+
+    def _planner_raised(self, now: float | None, exc: Exception) -> None:
+        """A solve that raised (a bug, a numerical fault, a state the planner refuses): counted as a failed
+        solve, so that the failsafe's planner rule applies (HOLD after ``planner_fail_hold_count`` in a row, then
+        LAND); reported as an event (the first of a run of them, then at most one a second) with its traceback
+        on stderr. The caller flies HOLD's setpoint meanwhile."""
+        self._raised_in_a_row += 1
+        self._raised_now = f"{type(exc).__name__}: {str(exc)[:200]}"
+        self.stats.planner_failures += 1
+        if self._raised_in_a_row == 1 or time.monotonic() - self._last_raised_event > 1.0:
+            self._last_raised_event = time.monotonic()
+            self._event(f"planner raised {self._raised_now} ({self._raised_in_a_row} in a row)")
+            traceback.print_exception(exc, file=sys.stderr)
 
     def _hold_setpoint(self, now: float | None) -> Setpoint:
         """HOLD: the rest of the last fresh plan while it lasts, then level at zero climb rate.
@@ -629,8 +657,8 @@ class Onboard:
         self.ground.publish("status", wire.StatusMsg(
             stamp_s=stamp, flight_state=d.state.value, link_ok=link_age <= self.cfg.failsafe.link_lost_after_s,
             mocap_age_s=min(age, 1e9), solve_ms=plan.solve_time_s * 1e3 if plan is not None else 0.0,
-            planner_status=plan.status.name if plan is not None else "NONE",
-            planner_failures=self.planner.consecutive_failures, loop_ms=loop_ms,
+            planner_status=plan.status.name if plan is not None else "RAISED" if self._raised_now else "NONE",
+            planner_failures=max(self.planner.consecutive_failures, self._raised_in_a_row), loop_ms=loop_ms,
             deadline_misses=self.stats.deadline_misses,
             latency_ms=latency_ms if math.isfinite(latency_ms) else 0.0,
             nearest_clearance_m=min(self._nearest_clearance(est, stamp), 1e9),
@@ -658,6 +686,8 @@ class Onboard:
             rec["estimate"] = {"x": est.x, "cov_diag": est.cov_diag, "healthy": est.healthy, "nis": est.nis,
                                "age_s": est.age_s, "disturbance_n": est.disturbance_n,
                                "cable_length_m": est.cable_length_m}
+        if self._raised_now is not None and plan is None:
+            rec["planner_error"] = self._raised_now  # counted as a failed solve (mavp.sim.metrics)
         if plan is not None:
             rec["plan"] = {"status": plan.status.name, "iterations": plan.iterations,
                            "solve_ms": plan.solve_time_s * 1e3, "max_slack": plan.max_slack,

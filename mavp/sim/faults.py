@@ -12,6 +12,7 @@ simulator's start; the take-off to the start point takes ~1–2 s) and, where it
 | ``mocap_nan`` | the simulated mocap system (one frame with a NaN position) | — |
 | ``low_battery`` | the simulated autopilot (SYS_STATUS reports 10 %) | — |
 | ``planner_overrun`` | the onboard process (each planner step delayed) | ``duration_s``, ``extra_ms`` |
+| ``planner_error`` | the onboard process (each planner step raises) | ``duration_s`` |
 | ``ground_link_lost`` | ``mavp sim`` kills the ground process | — |
 | ``onboard_restart`` | ``mavp sim`` kills the onboard process, restarts it after ``duration_s`` | ``duration_s`` |
 | ``leave_guided`` | ``mavp sim`` switches the autopilot to LOITER, as a pilot's RC would | — |
@@ -28,7 +29,7 @@ from pydantic import Field, model_validator
 from mavp.schema import StrictModel
 
 FaultKind = Literal["mocap_dropout", "mocap_latency_spike", "track_lost", "mocap_nan", "low_battery",
-                    "planner_overrun", "ground_link_lost", "onboard_restart", "leave_guided", "push"]
+                    "planner_overrun", "planner_error", "ground_link_lost", "onboard_restart", "leave_guided", "push"]
 PROCESS_FAULTS = ("ground_link_lost", "onboard_restart", "leave_guided")
 
 
@@ -48,8 +49,8 @@ class FaultSpec(StrictModel):
             raise ValueError("a track_lost fault needs `body` (the person's mocap name)")
         if any(not math.isfinite(v) or abs(v) > 20.0 for v in self.force_n):
             raise ValueError(f"force_n components must be finite and within +-20 N, got {self.force_n}")
-        if self.kind in ("mocap_latency_spike", "planner_overrun", "track_lost", "onboard_restart", "push") \
-                and self.duration_s is None:
+        timed = ("mocap_latency_spike", "planner_overrun", "planner_error", "track_lost", "onboard_restart", "push")
+        if self.kind in timed and self.duration_s is None:
             raise ValueError(f"a {self.kind} fault needs duration_s")
         return self
 
@@ -79,6 +80,8 @@ def apply_to_configs(faults: tuple[FaultSpec, ...], bridge: dict[str, Any], onbo
         elif f.kind == "planner_overrun":
             onboard["inject_planner_overrun"] = [*onboard.get("inject_planner_overrun", []),
                                                  [f.at_s, end, f.extra_ms]]
+        elif f.kind == "planner_error":
+            onboard["inject_planner_error"] = [*onboard.get("inject_planner_error", []), [f.at_s, end]]
 
 
 def process_faults(faults: tuple[FaultSpec, ...]) -> list[FaultSpec]:

@@ -72,6 +72,8 @@ def onboard_log_figures(log_path: Path) -> dict[str, Any]:
             solve.append(float(plan["solve_ms"]))
             if plan.get("status") in ("FALLBACK", "NO_PLAN"):
                 fails += 1
+        elif d.get("planner_error"):  # the solve raised (the loop flew HOLD's setpoint)
+            fails += 1
         g = d.get("goal_enu_m")
         if g is not None and d.get("t_s") is not None and (not goals or goals[-1][1] != g):
             goals.append((float(d["t_s"]), list(g)))

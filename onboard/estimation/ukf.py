@@ -35,6 +35,7 @@ from onboard.estimation.config import EstimatorConfig
 from onboard.model.integrators import step_function
 from onboard.model.layout import NU, NW, XQ
 from onboard.model.params import N_PARAMS
+from onboard.planner.codegen import CompileError, NumpyCall, compile_functions
 
 N_FORCE = 3  # f_q = [fx, fy, fz], ENU [N]
 
@@ -60,7 +61,27 @@ def process_function(vertical_in_ukf: bool, n_points: int, with_force: bool = Fa
     if with_force:
         parts.append(s[nb:ns])
     one = ca.Function("mavp_ukf_fx", [s, xa, u, p, dt], [ca.vertcat(*parts)])
-    return one if n_points == 1 else one.map(n_points, "serial")
+    if n_points == 1:
+        return one
+    S = ca.SX.sym("S", ns, n_points)  # the shared inputs given once (the map repeats them)
+    return ca.Function("mavp_ukf_fx_map", [S, xa, u, p, dt], [one.map(n_points, "serial")(S, xa, u, p, dt)])
+
+
+@lru_cache(maxsize=8)
+def _compiled(f: ca.Function) -> ca.Function:
+    try:
+        (g,) = compile_functions([f], tag=f"est_{f.name()}_{f.size2_in(0)}", progress=False)
+    except CompileError:  # no gcc: casadi's virtual machine, the same function (~10x slower here)
+        return f
+    return g
+
+
+def compiled_call(f: ca.Function) -> Callable[..., np.ndarray]:
+    """``f`` built with gcc -O3 (cached on disk like the planner's, :mod:`onboard.planner.codegen`), called on
+    numpy arrays through its buffers; its one output as a fresh (rows, cols) array. The sigma-point
+    propagation took 0.28 ms a mocap frame in casadi's virtual machine, a fifth of the estimator's time."""
+    call = NumpyCall(_compiled(f))
+    return lambda *args: call(*args)[0]
 
 
 def robust_sqrt(P: np.ndarray) -> np.ndarray:
@@ -110,8 +131,8 @@ class MechanicalUKF:
         self.p = np.asarray(p, float)
         points = MerweScaledSigmaPoints(n, alpha=config.ukf.alpha, beta=config.ukf.beta,
                                         kappa=config.ukf.kappa, sqrt_method=robust_sqrt)
-        self._fmap = process_function(self.vertical_in_ukf, 2 * n + 1, self.with_force)
-        self._f1 = process_function(self.vertical_in_ukf, 1, self.with_force)
+        self._fmap = compiled_call(process_function(self.vertical_in_ukf, 2 * n + 1, self.with_force))
+        self._f1 = compiled_call(process_function(self.vertical_in_ukf, 1, self.with_force))
         self.ukf = VectorisedUKF(dim_x=n, dim_z=5, dt=config.dt_ref_s, hx=self._h_q,
                                  fx_batch=self._fx_batch, points=points)
         q = list(config.ukf.q_config_diag) + list(config.ukf.q_rate_diag)
@@ -136,8 +157,7 @@ class MechanicalUKF:
         return s[self.off:self.off + 3]
 
     def _fx_batch(self, sigmas: np.ndarray, dt: float, xa: np.ndarray, u: np.ndarray) -> np.ndarray:
-        out = self._fmap(sigmas.T, xa, u, self.p, dt)
-        return np.asarray(out, float).T
+        return self._fmap(sigmas.T, xa, u, self.p, dt).T
 
     def reset(self, s: np.ndarray, P: np.ndarray | None = None) -> None:
         self.ukf.x = np.asarray(s, float).copy()
@@ -188,7 +208,7 @@ class MechanicalUKF:
         self._clip_force()  # a diverging filter must not report (nor fly on) a huge force
 
     def propagate_mean(self, s: np.ndarray, dt: float, xa: np.ndarray, u: np.ndarray) -> np.ndarray:
-        return np.asarray(self._f1(s, xa, u, self.p, dt), float).ravel()
+        return self._f1(s, xa, u, self.p, dt).ravel()
 
     def save(self) -> tuple[Any, ...]:
         k = self.ukf

@@ -455,7 +455,7 @@ class Planner:
         plan = self._scout.search(x0, goal, obstacles, start, weights, disturbance_n, fallback, left)
         tried = self._scout.tried
         cut = f", {tried} of {self._scout.offered} starts in the budget" if tried < self._scout.offered else ""
-        if not plan.status.fresh:  # the scout has forgotten its plan: the next search begins afresh
+        if plan is None or not plan.status.fresh:  # the scout has forgotten its plan: the next search begins afresh
             return None
         try:
             sp = pr.parameters(x0, goal, start, obstacles, weights, disturbance_n)

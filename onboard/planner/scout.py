@@ -94,7 +94,7 @@ class Scout:
 
     def search(self, x0: np.ndarray, goal: Vec3, obstacles: Sequence[ObstacleEstimate], start: Vec3,
                weights: dict[str, float] | None, disturbance_n: Sequence[float] | np.ndarray | None,
-               fallback_u: np.ndarray | None = None, t_budget_s: float | None = None) -> PlanResult:
+               fallback_u: np.ndarray | None = None, t_budget_s: float | None = None) -> PlanResult | None:
         """The best coarse plan from x0 (least objective, slack priced in, among the fresh ones): from the
         previous one shifted by one period and ``guesses_per_period`` tilt guesses in turn; afresh, from
         ``fallback_u`` (3, N_coarse), e.g. the fine plan resampled (else hover), and every tilt guess.
@@ -102,7 +102,8 @@ class Scout:
         ``t_budget_s`` (real time): the starts are tried in that order while the time left holds another start
         as long as the longest so far (the first always; each start's SQP gets the time left). Guesses not
         tried are the next ones in turn, so a cut fresh search goes on over the following periods. None: every
-        start (lock-step: a seed repeats). :attr:`tried` says how many starts the last search tried."""
+        start (lock-step: a seed repeats). :attr:`tried` says how many starts the last search tried. A start
+        whose rollout on the coarse stages is not finite is left out; None: no start was left."""
         c = self.coarse
         t0 = time.perf_counter()
         seeds: list[tuple[np.ndarray | None, bool]]   # (inputs, a tilt guess: the turn moves on when tried)
@@ -123,15 +124,18 @@ class Scout:
                 self._next = (self._next + 1) % len(self._guesses)
             t_start = time.perf_counter()
             c.reset()
-            if U is not None:
-                c.seed_trajectory(c.rollout(x0, U).T, U.T)
+            if U is None:  # hover: the coarse planner's own cold guess
+                U = np.zeros((NU, c.problem.N))
+            X = c.rollout(x0, U)
+            if not np.isfinite(X).all():  # the coarse RK2 diverges (a violent swing, e.g. 8 rad/s): no start
+                continue
+            c.seed_trajectory(X.T, U.T)
             p = c.solve(x0, goal, obstacles, start_enu_m=start, t_budget_s=left, weights=weights,
                         disturbance_n=disturbance_n)
             self.tried += 1
             longest = max(longest, time.perf_counter() - t_start)
             if best is None or (p.status.fresh, -p.cost) > (best.status.fresh, -best.cost):
                 best = p
-        assert best is not None
-        self._plan = best if best.status.fresh else None
+        self._plan = best if best is not None and best.status.fresh else None
         self.offered = len(seeds)
         return best

@@ -33,6 +33,27 @@ def _processes_naming(text: str) -> dict[int, str]:
     return found
 
 
+def _children_of(pid: int) -> list[int]:
+    """The pids whose parent is ``pid`` (e.g. ``mavp eval``'s pool workers)."""
+    kids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            if ppid == pid:
+                kids.append(int(d.name))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def _stack_up(out: Path, timeout_s: float = 90.0) -> dict[int, str]:
     """Wait until a run under ``out`` has its ground, bridge and onboard processes (and the onboard log)."""
     deadline = time.monotonic() + timeout_s
@@ -48,7 +69,8 @@ def _stack_up(out: Path, timeout_s: float = 90.0) -> dict[int, str]:
 def _terminate_and_check(proc: subprocess.Popen[bytes], out: Path) -> None:
     children = _stack_up(out)
     time.sleep(1.0)                                  # flying
-    proc.send_signal(signal.SIGTERM)
+    direct = _children_of(proc.pid)                  # mavp eval: its pool workers (mavp sim: none; the stack's
+    proc.send_signal(signal.SIGTERM)                 # processes are its grandchildren either way)
     code = proc.wait(timeout=60)
     deadline = time.monotonic() + 20.0
     while _processes_naming(f"--config {out}") and time.monotonic() < deadline:
@@ -57,6 +79,11 @@ def _terminate_and_check(proc: subprocess.Popen[bytes], out: Path) -> None:
     for pid in left:                                 # do not leave them to the next test
         os.kill(pid, signal.SIGKILL)
     assert not left, f"still running after SIGTERM: {left} (of {sorted(children)})"
+    deadline = time.monotonic() + 10.0             # (multiprocessing's resource tracker leaves on its own)
+    while [k for k in direct if _alive(k)] and time.monotonic() < deadline:
+        time.sleep(0.2)
+    stayed = {k: (Path("/proc") / str(k) / "cmdline").read_bytes()[:200] for k in direct if _alive(k)}
+    assert not stayed, f"outlived mavp eval: {stayed}"
     assert code == 128 + signal.SIGTERM             # SystemExit(143), not killed by the signal (-15)
     assert not list(out.rglob("metrics.json"))     # an interrupted run records no result (resume flies it)
 

@@ -120,3 +120,15 @@ def test_the_onboard_loop_budgets_real_time_solves_only() -> None:
     assert OnboardConfig().planner_budget_s(0.02) is None    # the planner config's own budget applies instead
     with pytest.raises(ValueError):
         OnboardConfig(planner_budget_fraction=1.5)
+
+
+def test_a_start_whose_coarse_rollout_diverges_is_left_out_and_the_solve_does_not_raise(vehicle) -> None:
+    # a real-time flight's state (late mocap): swing rates of 8 rad/s, on which the coarse RK2 over 0.15 s
+    # diverges; before, its warm start raised PlannerInputError out of solve and ended the onboard process
+    cfg = load_planner_config()
+    pl = Planner(cfg, vehicle, progress=False)
+    x = model.hover_state((0.0, 0.0, 1.2))
+    x[12], x[14], x[15] = 1.2, 8.0, -8.0
+    assert not np.isfinite(pl._scout.coarse.rollout(x, np.zeros((3, cfg.scout.horizon)))).all()
+    r = pl.solve(x, (0.0, 0.0, 1.2), [person("w", -1.5, 0.0, vx=1.0)])   # threatened: the scout searches
+    assert np.isfinite(r.u_traj).all() and pl._scout.tried < pl._scout.offered

@@ -173,3 +173,14 @@ def test_the_fault_campaign_command_flies_checks_and_reports(tmp_path: Path) -> 
     assert "**1 of 1 green.**" in (tmp_path / "faults.md").read_text()
     bad = CliRunner().invoke(app, ["faults", "--out", str(tmp_path / "x"), "no_such_fault"])
     assert bad.exit_code != 0 and "unknown fault scenario" in str(bad.exception or bad.output)
+
+
+def test_a_planner_that_raises_is_a_failing_planner_the_process_flies_on_holds_then_lands(tmp_path: Path) -> None:
+    # before: an exception from the planner (a scout's rollout that diverged, in real time) ended the onboard
+    # process in flight, leaving the autopilot on its last setpoint until GUID_TIMEOUT
+    m, texts, cycles = _fly(tmp_path, "planner_error")
+    assert m["exit_codes"]["onboard"] == 0 and m["planner"]["failures"] >= 5
+    assert sum("planner raised" in t for t in texts) == 1     # one event for the run of them (0.25 s < 1 s)
+    held = [c for c in cycles if c["state"] == "hold"]
+    assert held and all(c["setpoint"] is not None for c in held)  # HOLD's setpoints were sent meanwhile
+    assert _landed(tmp_path / "planner_error")
