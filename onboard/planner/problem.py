@@ -364,7 +364,12 @@ class PlannerProblem:
     def predict(self, ob: ObstacleEstimate, t: np.ndarray) -> np.ndarray:
         """Predicted centres (3, len(t)): constant velocity (III-C.5); with ``obstacles.reflect_at_walls``
         reflected elastically where the obstacle's footprint meets a workspace wall (people stay in the
-        room: a person walking at a wall comes back instead of vanishing through it)."""
+        room: a person walking at a wall comes back instead of vanishing through it).
+
+        A centre inside the workspace but nearer a wall than the footprint allows is an estimate's error, taken
+        as at the wall: the people tracker coasts on the old velocity for up to 0.1 s when a person turns back
+        (it gates the first measurements out as outliers), past the wall; predicted through it, the person
+        vanished for those periods and came back 0.9 s before a contact (8 movers, mismatch, seed 10)."""
         c = ob.center_enu_m[:, None] + ob.vel_enu_m_s[:, None] * t[None, :]
         if not self.config.obstacles.reflect_at_walls:
             return c
@@ -373,10 +378,10 @@ class PlannerProblem:
             lo = ws.min_enu_m[i] + 0.5 * ob.size_m[i]
             hi = ws.max_enu_m[i] - 0.5 * ob.size_m[i]
             x0 = float(ob.center_enu_m[i])
-            if hi <= lo or not lo <= x0 <= hi or ob.vel_enu_m_s[i] == 0.0:
-                continue  # no room to move in, or already outside (e.g. a pole in a wall): as predicted
+            if hi <= lo or not ws.min_enu_m[i] <= x0 <= ws.max_enu_m[i] or ob.vel_enu_m_s[i] == 0.0:
+                continue  # no room to move in, or outside the workspace (e.g. a pole in a wall): as predicted
             span = hi - lo
-            u = np.mod(c[i] - lo, 2 * span)       # unfolded coordinate, period 2 span
+            u = np.mod(min(max(x0, lo), hi) + ob.vel_enu_m_s[i] * t - lo, 2 * span)  # unfolded, period 2 span
             c[i] = lo + np.where(u <= span, u, 2 * span - u)
         return c
 

@@ -135,6 +135,22 @@ def test_a_person_walking_into_a_wall_is_predicted_to_come_back(small_config, ve
     assert straight.predict(ob, t)[0, -1] > small_config.workspace.max_enu_m[0]  # the thesis' prediction
 
 
+def test_a_track_coasting_past_the_wall_is_predicted_back_from_the_wall(small_config, vehicle) -> None:
+    # the people tracker coasts ~0.1 s on the old velocity when a person turns back (8 movers, mismatch, seed
+    # 10: 2.78-2.82 m against the footprint's 2.75 m, still +0.73 m/s): at the wall, coming back; a centre
+    # beyond the workspace itself (a pole in a wall) is predicted as measured
+    pr = PlannerProblem(small_config, vehicle)
+    t = np.arange(pr.N + 1) * pr.dt
+    wall = small_config.workspace.max_enu_m[0] - 0.25
+    size = np.array([0.5, 0.5, 1.8])
+    past = ObstacleEstimate("p", np.array([wall + 0.05, 0.0, 0.9]), np.array([0.73, 0.0, 0.0]), size)
+    c = pr.predict(past, t)
+    np.testing.assert_allclose(c[0], wall - 0.73 * t)                  # back from the wall at once
+    outside = ObstacleEstimate("q", np.array([small_config.workspace.max_enu_m[0] + 0.1, 0.0, 0.9]),
+                               np.array([0.5, 0.0, 0.0]), size)
+    np.testing.assert_allclose(pr.predict(outside, t)[0], outside.center_enu_m[0] + 0.5 * t)
+
+
 def test_a_fresh_plan_follows_from_a_state_where_the_old_planner_failed(small_config, vehicle) -> None:
     """The state of a logged 'planner failed' cycle (many movers, mismatched plant): swinging 36/40 deg."""
     x0 = model.hover_state((-1.76, -1.28, 2.38), swing_rad=tuple(np.radians([-36.2, -39.7])),
