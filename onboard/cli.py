@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import signal
-import sys
 import threading
 from pathlib import Path
 from typing import Annotated, Any
@@ -12,8 +11,6 @@ import typer
 
 from mavp.schema import ConfigError, load_model
 from onboard.config import OnboardConfig, load_onboard_config
-
-SWITCH_INTERVAL_S = 2e-4  # the GIL's switch interval in the onboard process (Python's default: 5 ms)
 
 
 def onboard(
@@ -48,10 +45,6 @@ def onboard(
     from onboard.link.session import LinkError
     from onboard.loop import Onboard
 
-    # the mocap poses arrive on Zenoh's thread, one GIL acquisition each (1200 a second with 8 people at 120 Hz);
-    # with Python's 5 ms switch interval the planner thread held the GIL that long each time, the poses queued
-    # up and the onboard process fell seconds behind the mocap stream in real time (mavp bench stack --people 8)
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     signal.signal(signal.SIGINT, lambda *_: stop.set())
