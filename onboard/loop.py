@@ -506,10 +506,10 @@ class Onboard:
                 plan = self.planner.solve(est_plan.x, target, self._obstacles((now or 0.0) + lag),
                                           disturbance_n=force, t_budget_s=self._planner_budget_s)
             except Exception as exc:  # a planner fault must not end the process in flight: a failed solve
-                self._planner_raised(now, exc)
+                self._planner_raised(exc)
                 setpoint = self._hold_setpoint(now)
             else:
-                self._raised_in_a_row, self._raised_now = 0, None
+                self._raised_in_a_row = 0
                 extra = sum(x for a, b, x in self.cfg.inject_planner_overrun if a <= (now or 0.0) < b)
                 if extra > 0:  # an injected fault: the planner step overruns
                     time.sleep(extra / 1000.0)
@@ -565,7 +565,7 @@ class Onboard:
         self._stepping = self._stepping or decision.state is not FlightState.IDLE or tel.armed
         return decision
 
-    def _planner_raised(self, now: float | None, exc: Exception) -> None:
+    def _planner_raised(self, exc: Exception) -> None:
         """A solve that raised (a bug, a numerical fault, a state the planner refuses): counted as a failed
         solve, so that the failsafe's planner rule applies (HOLD after ``planner_fail_hold_count`` in a row, then
         LAND); reported as an event (the first of a run of them, then at most one a second) with its traceback
