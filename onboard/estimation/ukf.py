@@ -78,8 +78,9 @@ def _compiled(f: ca.Function) -> ca.Function:
 
 def compiled_call(f: ca.Function) -> Callable[..., np.ndarray]:
     """``f`` built with gcc -O3 (cached on disk like the planner's, :mod:`onboard.planner.codegen`), called on
-    numpy arrays through its buffers; its one output as a fresh (rows, cols) array. The sigma-point
-    propagation took 0.28 ms a mocap frame in casadi's virtual machine, a fifth of the estimator's time."""
+    numpy arrays through its buffers; its one output as a fresh (rows, cols) array. In casadi's virtual machine
+    the sigma-point propagation was about a third of a mocap update (``onboard.estimation.bench.time_updates``,
+    the per-update time ``mavp bench estimator`` prints: median 1.5-2.4 ms before, 0.8-1.4 ms after, session 27)."""
     call = NumpyCall(_compiled(f))
     return lambda *args: call(*args)[0]
 

@@ -453,8 +453,7 @@ class Planner:
         budget = t_budget_s if t_budget_s is not None else self.config.solver.time_budget_s
         left = None if budget is None else budget - (time.perf_counter() - t0)
         plan = self._scout.search(x0, goal, obstacles, start, weights, disturbance_n, fallback, left)
-        tried = self._scout.tried
-        cut = f", {tried} of {self._scout.offered} starts in the budget" if tried < self._scout.offered else ""
+        cut = f", {self._scout.tried} of {self._scout.offered} starts in the budget" if self._scout.cut else ""
         if plan is None or not plan.status.fresh:  # the scout has forgotten its plan: the next search begins afresh
             return None
         try:

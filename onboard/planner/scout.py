@@ -81,6 +81,7 @@ class Scout:
         self._plan: PlanResult | None = None   # the last period's chosen plan
         self._next = 0                         # the tilt guess to try next
         self.tried = self.offered = 0          # the last search's starts: tried, and offered before a budget
+        self.cut = False                       # the last search stopped for the budget (starts left untried)
 
     def reset(self) -> None:
         """Forget the previous plan: the next search starts afresh (every start)."""
@@ -102,8 +103,9 @@ class Scout:
         ``t_budget_s`` (real time): the starts are tried in that order while the time left holds another start
         as long as the longest so far (the first always; each start's SQP gets the time left). Guesses not
         tried are the next ones in turn, so a cut fresh search goes on over the following periods. None: every
-        start (lock-step: a seed repeats). :attr:`tried` says how many starts the last search tried. A start
-        whose rollout on the coarse stages is not finite is left out; None: no start was left."""
+        start (lock-step: a seed repeats). :attr:`tried` says how many starts the last search tried, :attr:`cut`
+        whether the budget stopped it. A start whose rollout on the coarse stages is not finite is left out;
+        None: no start was left."""
         c = self.coarse
         t0 = time.perf_counter()
         seeds: list[tuple[np.ndarray | None, bool]]   # (inputs, a tilt guess: the turn moves on when tried)
@@ -114,10 +116,11 @@ class Scout:
             shifted = shift_inputs(np.asarray(self._plan.u_traj).T, c.problem.dt, self.period_s)
             seeds = [(shifted, False)] + [(None, True)] * min(self.guesses_per_period, len(self._guesses))
         best: PlanResult | None = None
-        longest, self.tried = 0.0, 0
+        longest, self.tried, self.cut = 0.0, 0, False
         for U, is_guess in seeds:
             left = None if t_budget_s is None else t_budget_s - (time.perf_counter() - t0)
             if left is not None and self.tried > 0 and left < longest:
+                self.cut = True
                 break
             if is_guess:
                 U = self._guesses[self._next]

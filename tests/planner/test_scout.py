@@ -132,3 +132,4 @@ def test_a_start_whose_coarse_rollout_diverges_is_left_out_and_the_solve_does_no
     assert not np.isfinite(pl._scout.coarse.rollout(x, np.zeros((3, cfg.scout.horizon)))).all()
     r = pl.solve(x, (0.0, 0.0, 1.2), [person("w", -1.5, 0.0, vx=1.0)])   # threatened: the scout searches
     assert np.isfinite(r.u_traj).all() and pl._scout.tried < pl._scout.offered
+    assert not pl._scout.cut and "in the budget" not in r.message    # left out, not cut: there was no budget
