@@ -28,6 +28,7 @@ import math
 import queue
 import re
 import threading
+import traceback
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -323,24 +324,74 @@ class MocapSubscriber:
     Each sample is decoded with :func:`decode`; a malformed one (a :class:`WireError`, or a pose whose
     ``body`` differs from its key's last chunk) is counted in ``malformed`` and dropped. Good poses go to
     ``callback(pose)`` if given (called on Zenoh's thread: keep it short), else into ``queue`` (bounded;
-    when full the pose is dropped and counted in ``overflowed``). Close it (or use ``with``) before closing
-    the session::
+    when full the pose is dropped and counted in ``overflowed``).
+
+    ``keep_latest=n``: the samples wait in a Zenoh ring of the newest ``n`` instead, and one thread of ours
+    takes out all that wait and calls ``callback`` (required then) with the newest pose of each body among
+    them, in arrival order (counted: ``superseded``). A consumer that falls behind loses the older poses and
+    stays current, where a callback on Zenoh's thread fell seconds behind (each sample waits for the GIL,
+    held by the planner's compiled code; session 27). A consumer that keeps up loses nothing. Use it where
+    being current matters more than having every pose (a real-time control loop); not in lock-step, which
+    must see every one.
+    Close it (or use ``with``) before closing the session::
 
         with MocapSubscriber(session, "bebop") as sub:
             pose = sub.get(timeout_s=1.0)
     """
 
     def __init__(self, session: Any, vehicle: str, callback: Callable[[MocapPose], None] | None = None,
-                 maxsize: int = 4096, key_expr: str | None = None) -> None:
+                 maxsize: int = 4096, key_expr: str | None = None, keep_latest: int | None = None) -> None:
         self.key = mocap_key(vehicle) if key_expr is None else key_expr
         self.callback = callback
         self.queue: queue.Queue[MocapPose] = queue.Queue(maxsize)
         self.received = 0
         self.malformed = 0
         self.overflowed = 0
+        self.callback_errors = 0  # keep_latest: exceptions from ``callback`` (printed, the intake goes on)
+        self.superseded = 0       # keep_latest: poses skipped for a newer one of the same body in the same batch
         self.last_error: str | None = None
         self._lock = threading.Lock()
-        self._sub = session.declare_subscriber(self.key, self._on_sample)
+        self._stop = threading.Event()
+        self._drain: threading.Thread | None = None
+        if keep_latest is None:
+            self._sub = session.declare_subscriber(self.key, self._on_sample)
+            return
+        if keep_latest < 1 or callback is None:
+            raise ValueError("keep_latest needs a callback and a ring of at least 1 sample")
+        import zenoh
+
+        self._sub = session.declare_subscriber(self.key, zenoh.handlers.RingChannel(int(keep_latest)))
+        self._drain = threading.Thread(target=self._drain_ring, name="mocap-intake", daemon=True)
+        self._drain.start()
+
+    def _drain_ring(self) -> None:
+        """Take every sample waiting in the ring, deliver the newest of each body, and when none waits sleep a
+        millisecond (a blocking ``recv`` could not be interrupted: undeclaring a subscriber that a thread
+        waits on fails)."""
+        sub = self._sub
+        while not self._stop.is_set():
+            batch = []
+            while (sample := sub.try_recv()) is not None:
+                batch.append(sample)
+            if not batch:
+                self._stop.wait(0.001)
+                continue
+            newest: dict[str, Any] = {}  # of each body only its newest pose: an older one is stale already
+            for sample in reversed(batch):
+                newest.setdefault(str(sample.key_expr), sample)
+            with self._lock:
+                self.superseded += len(batch) - len(newest)
+            for sample in reversed(newest.values()):  # in arrival order (the vehicle last in its frame)
+                self._deliver(sample)
+
+    def _deliver(self, sample: Any) -> None:
+        try:
+            self._on_sample(sample)
+        except Exception as exc:  # the consumer's error must not end the intake: print it (as Zenoh does
+            traceback.print_exc()  # for a callback on its thread), count it and go on
+            with self._lock:
+                self.callback_errors += 1
+                self.last_error = f"callback raised {type(exc).__name__}: {exc}"
 
     def _on_sample(self, sample: Any) -> None:
         try:
@@ -372,6 +423,10 @@ class MocapSubscriber:
             return None
 
     def close(self) -> None:
+        self._stop.set()
+        if self._drain is not None:
+            self._drain.join(5.0)
+            self._drain = None
         if self._sub is not None:
             self._sub.undeclare()
             self._sub = None

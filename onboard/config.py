@@ -46,6 +46,11 @@ class OnboardConfig(StrictModel):
         "(unless the planner config sets solver.time_budget_s); the scout then tries as many of its starts as fit "
         "and the rest in the following periods. Lock-step solves run to completion, so a seed repeats; None: no "
         "budget in real time either")
+    mocap_keep_latest: int | None = Field(
+        128, ge=1, le=100_000, description="real time: mocap poses wait in a Zenoh ring of this many newest "
+        "samples (about 12 frames of 10 bodies); when the process falls behind the oldest are dropped, so the "
+        "estimate stays current (mavp.wire.MocapSubscriber). Lock-step takes every pose; None: every pose in "
+        "real time too, on Zenoh's thread (can fall seconds behind on a loaded machine)")
     estimator: str = "kinematic"
     failsafe: FailsafeConfig = Field(default_factory=lambda: FailsafeConfig())
     guided_mode: Literal["GUIDED", "GUIDED_NOGPS"] = "GUIDED"

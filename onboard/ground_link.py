@@ -53,6 +53,7 @@ class GroundLink:
     on_mocap: Callable[[wire.MocapPose], None] | None = None
     validate_goal: GoalValidator | None = None
     validate_command: CommandHandler | None = None
+    mocap_keep_latest: int | None = None  # a ring of the newest poses, drained by our thread (MocapSubscriber)
     _lock: threading.Lock = field(default_factory=threading.Lock)
     _session: Any = None
     _decls: list[Any] = field(default_factory=list)
@@ -62,7 +63,7 @@ class GroundLink:
         ns = self.namespace
         self._session = zenoh.open(peer_config(listen=self.listen, connect=self.connect))
         s = self._session
-        self._mocap_sub = wire.MocapSubscriber(s, ns, callback=self._mocap_cb)
+        self._mocap_sub = wire.MocapSubscriber(s, ns, callback=self._mocap_cb, keep_latest=self.mocap_keep_latest)
         self._decls.append(s.declare_queryable(wire.key(ns, "goal"), self._goal_query))
         self._decls.append(s.declare_queryable(wire.key(ns, "cmd"), self._cmd_query))
         self._decls.append(s.declare_subscriber(wire.key(ns, "people"), self._people_cb))

@@ -44,6 +44,7 @@ from onboard.model.params import load_vehicle
 from onboard.planner.config import load_planner_config
 from onboard.planner.planner import Planner, PlannerInputError
 from onboard.planner.types import OBSTACLE_KINDS, ObstacleEstimate, PlanResult, Setpoint
+from onboard.safety.arrival_lag import ArrivalLag
 from onboard.safety.fsm import Command, Decision, FlightState, FlightStateMachine, Inputs, Request, SetpointSource
 from onboard.scene import SceneLogger, log_event
 
@@ -85,6 +86,7 @@ class LoopStats:
     loop_ms: Window = field(default_factory=Window)
     solve_ms: Window = field(default_factory=Window)
     latency_ms: Window = field(default_factory=Window)
+    mocap_lag_ms: Window = field(default_factory=Window)  # real time: how late the newest pose arrived
     planner_failures: int = 0
     setpoints_sent: int = 0
 
@@ -100,6 +102,8 @@ class LoopStats:
             "loop_ms": {"median": pct(self.loop_ms, 50), "p99": pct(self.loop_ms, 99), "max": top(self.loop_ms)},
             "solve_ms": {"median": pct(self.solve_ms, 50), "p99": pct(self.solve_ms, 99), "max": top(self.solve_ms)},
             "latency_ms": {"median": pct(self.latency_ms, 50), "p99": pct(self.latency_ms, 99)},
+            "mocap_lag_ms": {"median": pct(self.mocap_lag_ms, 50), "p99": pct(self.mocap_lag_ms, 99),
+                             "max": top(self.mocap_lag_ms)},
             "planner_failures": self.planner_failures,
         }
 
@@ -124,7 +128,8 @@ class Onboard:
         key = bytes.fromhex(config.link_signing_key_hex) if config.link_signing_key_hex else None
         self.link = VehicleSession(config.link, signing_key=key)
         self.ground = GroundLink(config.namespace, config.zenoh_listen, config.zenoh_connect,
-                                 validate_goal=self._validate_goal)
+                                 validate_goal=self._validate_goal,
+                                 mocap_keep_latest=None if config.lockstep else config.mocap_keep_latest)
         self.ground.on_mocap = self._on_mocap
         self.log = FlightLog(config.log, "onboard") if config.log else None
         self.scene = SceneLogger(self.log, pcfg, self.vehicle)  # Foxglove 3D scene at 10 Hz (no-op without a log)
@@ -150,6 +155,7 @@ class Onboard:
         self._mocap_wait_s = LOCKSTEP_MOCAP_WAIT_S
         self._last_vehicle_pose: wire.MocapPose | None = None
         self._last_vehicle_rx = -math.inf
+        self._arrival = ArrivalLag()  # real time: how late the vehicle's poses arrive (the mocap age adds it)
         self._warned_no_heading = False
         self._yaw_ned: float | None = (math.radians(config.hold_yaw_ned_deg)
                                        if config.hold_yaw_ned_deg is not None else None)
@@ -270,6 +276,8 @@ class Onboard:
                 if last is None or pose.stamp_s > last.stamp_s:
                     self._last_vehicle_pose = pose
                     self._last_vehicle_rx = time.monotonic()
+                    if not self.cfg.lockstep:  # (lock-step time runs at no fixed rate against the wall clock)
+                        self._arrival.update(pose.stamp_s, self._last_vehicle_rx)
             newest = max(self._pending)
             used = False
             for seq in sorted(self._pending):
@@ -301,7 +309,9 @@ class Onboard:
             return math.inf
         if self.cfg.lockstep:
             return max(0.0, now - pose.stamp_s)
-        return time.monotonic() - self._last_vehicle_rx
+        # the time since the newest pose arrived, plus how late it arrived (an intake that fell behind
+        # delivers fresh arrivals of old poses: onboard.safety.arrival_lag)
+        return time.monotonic() - self._last_vehicle_rx + self._arrival.lag_s
 
     # --- autopilot requests ----------------------------------------------------------------------------
     def _do_request(self, req: Request) -> None:
@@ -550,6 +560,8 @@ class Onboard:
         if sent and pose is not None and pose.capture_unix_s is not None:
             latency_ms = (time.time() - pose.capture_unix_s) * 1e3
             self.stats.latency_ms.append(latency_ms)
+        if not self.cfg.lockstep and pose is not None:
+            self.stats.mocap_lag_ms.append(self._arrival.lag_s * 1e3)
         loop_ms = (time.perf_counter() - t0) * 1e3
         self.stats.loop_ms.append(loop_ms)
         self.stats.cycles += 1
@@ -682,6 +694,8 @@ class Onboard:
             "setpoint_sent": sent,  # false: computed, not sent (no heading yet, a link error, or none due)
             "mocap_age_s": self._mocap_age_s(now),
         }
+        if not self.cfg.lockstep:
+            rec["mocap_lag_s"] = self._arrival.lag_s  # how late the newest pose arrived (in the age above)
         if est is not None:
             rec["estimate"] = {"x": est.x, "cov_diag": est.cov_diag, "healthy": est.healthy, "nis": est.nis,
                                "age_s": est.age_s, "disturbance_n": est.disturbance_n,

@@ -29,6 +29,13 @@ Clocks
     period with exactly one ATTITUDE (on each link whose ATTITUDE stream is on: ``SRn_EXTRA1`` > 0 or a
     client's request) and then one LOCAL_POSITION_NED stamped with the new ``time_boot_ms``:
     LOCAL_POSITION_NED is the "step done" marker.
+  - COMMAND_LONG ``MAV_CMD_USER_2`` (31011, "hold") with ``param1 = t`` [s of simulated time]: no period
+    may end after t. Steps asked for meanwhile wait (in order; a multi-period step is served up to t).
+    The command is acknowledged (ACCEPTED, progress 100) once a step is waiting at it: time stands at t
+    (or where it was, if t had passed) and the stepping client has sent what it sends for that period
+    (a SET_ATTITUDE_TARGET is applied as it arrives). ``param1 < 0`` releases it (acknowledged at once)
+    and the waiting steps are served. A test conductor uses it to act at an exact simulated time
+    (``mavp sim``'s process faults), so a fault run repeats however loaded the machine is.
   - while it waits, HEARTBEAT keeps going at 1 Hz of wall time (so clients find and keep the link) and
     every other command (mode, arm, take-off, parameters) is handled at once without advancing time.
 
@@ -273,20 +280,30 @@ class Bridge:
 
     def _run_lockstep(self, duration_s: float | None) -> None:
         self.server.send_streams(self.snapshot())
+        waiting: list[StepRequest] = []  # steps held back by a hold (MAV_CMD_HOLD), served in order on release
         while not self._done(duration_s):
             self.server.heartbeat_tick(time.monotonic())
             requests = self.server.poll(self.plant.t_s)
-            for req in requests:
-                self._serve_step(req, duration_s)
+            queue, waiting = waiting + requests, []
+            for i, req in enumerate(queue):
+                left = self._serve_step(req, duration_s)
+                if left is not None:
+                    waiting = [left, *queue[i + 1:]]
+                    break
                 if self._done(duration_s):
                     break
+            if waiting:  # the stepping client has committed its period at the hold: acknowledge it
+                self.server.ack_hold()
             if not requests:
                 self._wait_input(0.05)
 
-    def _serve_step(self, req: StepRequest, duration_s: float | None) -> None:
-        for _ in range(req.periods):
+    def _serve_step(self, req: StepRequest, duration_s: float | None) -> StepRequest | None:
+        """Advance the request's periods; what a hold keeps back is returned (acknowledged when done)."""
+        for k in range(req.periods):
             if self._done(duration_s):
                 break
+            if self.server.held(self.plant.t_s + self.config.lockstep_period_s):
+                return StepRequest(req.periods - k, req.link, req.ack_to)
             self.advance(self.config.lockstep_period_s)
             self.lockstep_periods += 1
             self.server.send_streams(self.snapshot(), exclude=LOCKSTEP_MARKERS)
@@ -298,6 +315,7 @@ class Bridge:
                 self.server.send_message(name, [lk for lk in self.server.links
                                                 if name != "ATTITUDE" or lk.intervals_s.get(name, 0.0) > 0])
         self.server.ack_step(req)
+        return None
 
     # --- end --------------------------------------------------------------------------------------
     def truth_report(self) -> dict[str, Any]:

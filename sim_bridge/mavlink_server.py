@@ -4,11 +4,12 @@ Telemetry (what is sent, per link, on simulated time) is :mod:`sim_bridge.mavlin
 
 Handled: COMMAND_LONG and COMMAND_INT (COMPONENT_ARM_DISARM, DO_SET_MODE, NAV_TAKEOFF, NAV_LAND,
 REQUEST_MESSAGE, SET_MESSAGE_INTERVAL, REQUEST_AUTOPILOT_CAPABILITIES, GET_HOME_POSITION, USER_1 = the
-lock-step "step" command; others get MAV_RESULT_UNSUPPORTED), SET_MODE (acknowledged with COMMAND_ACK for
-command id 11, as ArduPilot does), SET_ATTITUDE_TARGET, SET_POSITION_TARGET_LOCAL_NED (positions only),
-PARAM_REQUEST_LIST, PARAM_REQUEST_READ, PARAM_SET, REQUEST_DATA_STREAM, SETUP_SIGNING. Bytes that do not
-parse, messages for another system, NaN/inf fields and out-of-range values are dropped, refused or
-clamped with a STATUSTEXT; nothing a client sends raises out of :meth:`MavlinkServer.poll`.
+lock-step "step" command, USER_2 = the lock-step "hold" command (:mod:`sim_bridge.bridge`); others get
+MAV_RESULT_UNSUPPORTED), SET_MODE (acknowledged with COMMAND_ACK for command id 11, as ArduPilot does),
+SET_ATTITUDE_TARGET, SET_POSITION_TARGET_LOCAL_NED (positions only), PARAM_REQUEST_LIST, PARAM_REQUEST_READ,
+PARAM_SET, REQUEST_DATA_STREAM, SETUP_SIGNING. Bytes that do not parse, messages for another system, NaN/inf
+fields and out-of-range values are dropped, refused or clamped with a STATUSTEXT; nothing a client sends
+raises out of :meth:`MavlinkServer.poll`.
 
 Every refusal is counted in :attr:`MavlinkServer.refused` by reason (``undecodable``, ``unsigned``,
 ``bad_signature``, ``replay``, ``wrong_target``, ``command``, ``setpoint``, ``param``, ``handler_error``);
@@ -36,6 +37,7 @@ from sim_bridge.autopilot import Autopilot, CopterMode, MavResult, Severity
 from sim_bridge.mavlink_telemetry import (
     DATA_STREAMS,
     DEFAULT_INTERVALS_S,
+    MAV_CMD_HOLD,
     MAV_CMD_STEP,
     MAX_STEPS_PER_COMMAND,
     NAMES_BY_ID,
@@ -65,6 +67,16 @@ class StepRequest:
     ack_to: tuple[int, int] | None = None
 
 
+@dataclass
+class Hold:
+    """Lock-step: no period may end after ``at_s`` [s of simulated time]; acknowledged once reached."""
+
+    at_s: float
+    link: Link
+    ack_to: tuple[int, int]
+    acked: bool = False
+
+
 
 class MavlinkServer(TelemetryServer):
     """Owns the links; :meth:`poll` handles what arrived, :meth:`send_streams` what is due."""
@@ -76,6 +88,7 @@ class MavlinkServer(TelemetryServer):
         self.lockstep = lockstep
         self.refused: Counter[str] = Counter()
         self.signing = SigningGuard(signing_key)
+        self.hold: Hold | None = None  # lock-step: MAV_CMD_HOLD's time, until released
         sysid = int(params["SYSID_THISMAV"])
         for i, uri in enumerate(uris):
             u = normalise_uri(uri)
@@ -330,6 +343,17 @@ class MavlinkServer(TelemetryServer):
                 result, text = MavResult.DENIED, f"Step: periods must be 0..{MAX_STEPS_PER_COMMAND}"
             else:
                 return StepRequest(max(1, int(p[0])), link, (msg.get_srcSystem(), msg.get_srcComponent()))
+        elif cmd == MAV_CMD_HOLD:
+            if not self.lockstep:
+                result, text = MavResult.DENIED, "Hold (USER_2) needs --lockstep"
+            elif not math.isfinite(p[0]):
+                result, text = MavResult.DENIED, "Hold: param1 must be a time [s], or < 0 to release"
+            elif p[0] < 0:
+                self.hold = None
+                result = MavResult.ACCEPTED
+            else:  # acknowledged when reached (ack_hold)
+                self.hold = Hold(float(p[0]), link, (msg.get_srcSystem(), msg.get_srcComponent()))
+                return None
         if result != MavResult.ACCEPTED:
             self.refuse("command")
         self._ack(link, msg, cmd, result)
@@ -339,6 +363,17 @@ class MavlinkServer(TelemetryServer):
     def ack_step(self, req: StepRequest) -> None:
         if req.link is not None and req.ack_to is not None:
             self._each([req.link], "command_ack", MAV_CMD_STEP, int(MavResult.ACCEPTED), 100, 0, *req.ack_to)
+
+    def held(self, t_next_s: float) -> bool:
+        """Whether a period ending at ``t_next_s`` must wait (a hold is set and that would pass it)."""
+        return self.hold is not None and t_next_s > self.hold.at_s + 1e-9
+
+    def ack_hold(self) -> None:
+        """Acknowledge the hold (once): a step waits at it (the bridge's lock-step loop calls this)."""
+        h = self.hold
+        if h is not None and not h.acked:
+            h.acked = True
+            self._each([h.link], "command_ack", MAV_CMD_HOLD, int(MavResult.ACCEPTED), 100, 0, *h.ack_to)
 
     def _handle_position_target(self, link: Link, msg: Any) -> None:
         pos_ignored = msg.type_mask & 0b111

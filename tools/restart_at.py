@@ -4,9 +4,9 @@ payload go (SAFETY.md, "onboard process dies")::
     .venv/bin/python -m tools.restart_at 2.7 3.0 3.3 3.6 [--out DIR]
 
 Each kill time flies the real three-process stack once (as `mavp faults` does) and prints whether the
-scenario's checks are green and the payload's largest x (the end wall is at x = 3.0 m). Measured (session 7):
-2.7 s 4.42 m; 3.0 s 3.09 m or 2.21 m (the plan turns from accelerating to braking there, and the kill lands
-within a cycle of the time asked: which setpoint was the last decides); 3.3 s (the scenario) 2.21 m; 3.6 s 1.71 m.
+scenario's checks are green and the payload's largest x (the end wall is at x = 3.0 m). Measured (session 28,
+the kill on the period asked for: `mavp sim` holds the lock-step simulator there): 2.7 s 1.97 m; 3.0 s 3.58 m;
+3.3 s (the scenario) 2.40 m; 3.4 s 2.82 m; 3.6 s 3.58 m.
 """
 
 from __future__ import annotations

@@ -10,6 +10,9 @@ rate_hz: 20
 planner: default
 planner_budget_fraction: 0.7             # each solve gets 0.7 of the period (35 ms at 20 Hz): the scout tries
                                          # the starts that fit and the rest in the next periods; null: none
+mocap_keep_latest: 128                   # mocap poses wait in a ring of the newest 128; a process that falls
+                                         # behind takes the newest of each body and stays current (null: every
+                                         # pose, in order, however late)
 estimator: kinematic
 guided_mode: GUIDED_NOGPS                # or GUIDED (needs the EKF origin set, docs/deploy.md)
 forward_mocap_hz: 40                     # VISION_POSITION_ESTIMATE to the EKF (VISO_TYPE 1)

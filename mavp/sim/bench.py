@@ -7,7 +7,8 @@ frame's ``capture_unix_s`` is stamped by the simulator when it publishes, so the
 simulator -> ground -> onboard Zenoh hops), control-loop time, planner solve time, deadline misses.
 
 ``--json FILE`` keys (stable): ``people``, ``rate_hz``, ``duration_s``, ``latency_ms`` {median, p99},
-``loop_ms`` {median, p99}, ``solve_ms`` {median, p99, max}, ``deadline_misses``, ``cycles``,
+``loop_ms`` {median, p99}, ``mocap_lag_ms`` {median, p99, max} (how late the newest vehicle pose reached the
+onboard loop, onboard.safety.arrival_lag), ``solve_ms`` {median, p99, max}, ``deadline_misses``, ``cycles``,
 ``targets`` {name: {threshold, value, pass}}.
 """
 
@@ -23,8 +24,30 @@ import typer
 from mavp.flightlog import jsonable
 
 
+def bench_scenario(people: int, duration_s: float, rate_hz: float) -> Any:
+    """The thesis' two-people scene (configs/scenarios/two_people.yaml: walkers start clear of the vehicle and
+    move from the mission start), with ``people`` walkers, ``duration_s`` long, no landing. Walkers past the
+    file's two start on the rows y = +-1.1 m (the ellipse keeps within |y| <= 0.4 m). Before session 28 the
+    bench's walkers started at the origin and moved from t = 0: one walked through the taking-off vehicle."""
+    from mavp.sim.scenario import load_scenario
+
+    data = load_scenario("two_people").model_dump(mode="json", exclude_none=True)
+    walkers = data["obstacles"]
+    taken = {tuple(w["position_m"][:2]) for w in walkers}
+    free = [xy for y in (1.1, -1.1) for xy in ((-1.5, y), (0.0, y), (1.5, y), (-0.75, y), (0.75, y))
+            if xy not in taken]
+    if people > len(walkers) + len(free):
+        raise ValueError(f"the bench has start points for {len(walkers) + len(free)} people, not {people}")
+    for i in range(len(walkers), people):
+        x, y = free[i - 2]
+        walkers.append({**walkers[i % 2], "name": f"person{i + 1}", "position_m": [x, y, 0.9]})
+    data.update({"name": f"bench_stack_{people}_people", "duration_s": duration_s, "rate_hz": rate_hz,
+                 "obstacles": walkers[:people], "end": {**data["end"], "land": False}})
+    return type(load_scenario("two_people")).model_validate(data)
+
+
 def bench_stack(
-    people: Annotated[int, typer.Option(help="people walking at random (thesis VI-B.2: 2)")] = 2,
+    people: Annotated[int, typer.Option(min=0, max=10, help="people walking at random (thesis VI-B.2: 2)")] = 2,
     duration: Annotated[float, typer.Option(help="seconds of real-time flight")] = 30.0,
     rate_hz: Annotated[float, typer.Option(help="control rate")] = 20.0,
     json_path: Annotated[Path | None, typer.Option("--json", help="write the figures as JSON")] = None,
@@ -32,15 +55,8 @@ def bench_stack(
 ) -> None:
     """Real-time flight of the whole stack; prints end-to-end latency, loop and solve times."""
     from mavp.sim.run import run_scenario
-    from mavp.sim.scenario import Scenario
 
-    sc = Scenario.model_validate({
-        "name": f"bench_stack_{people}_people", "duration_s": duration, "rate_hz": rate_hz,
-        "start_enu_m": [1.6, 0.0, 1.4],
-        "goal": {"kind": "ellipse", "semi_axes_m": [1.6, 0.4], "height_m": 1.4, "period_s": 8.0},
-        "obstacles": [{"name": f"person{i + 1}", "kind": "random_walk"} for i in range(people)],
-        "end": {"land": False},
-    })
+    sc = bench_scenario(people, duration, rate_hz)
     tmp = None
     if out is None:
         tmp = tempfile.TemporaryDirectory(prefix="mavp-bench-stack-")
@@ -49,7 +65,8 @@ def bench_stack(
     lat, loop, pl = m["latency_ms"], m["loop"], m["planner"]
     fig: dict[str, Any] = {
         "people": people, "rate_hz": rate_hz, "duration_s": duration,
-        "latency_ms": lat, "loop_ms": {"median": loop.get("median_ms"), "p99": loop.get("p99_ms")},
+        "latency_ms": lat, "mocap_lag_ms": m.get("mocap_lag_ms") or {},
+        "loop_ms": {"median": loop.get("median_ms"), "p99": loop.get("p99_ms")},
         "solve_ms": {"median": pl.get("median_ms"), "p99": pl.get("p99_ms"), "max": pl.get("max_ms")},
         "deadline_misses": loop.get("deadline_misses"), "cycles": loop.get("cycles"),
         "collisions": m["collisions"], "outcome": m.get("outcome"),
@@ -66,6 +83,9 @@ def bench_stack(
     print("| figure | median | p99 | max | target |\n| --- | --- | --- | --- | --- |")
     print(f"| mocap -> setpoint latency [ms] | {f(lat.get('median'))} | {f(lat.get('p99'))} | | "
           f"median <= 10, p99 <= 25 |")
+    lag = fig["mocap_lag_ms"]
+    print(f"| mocap arrival lag [ms] | {f(lag.get('median'))} | {f(lag.get('p99'))} | {f(lag.get('max'))} | "
+          f"(in the mocap age: HOLD > 200) |")
     print(f"| control loop [ms] | {f(loop.get('median_ms'))} | {f(loop.get('p99_ms'))} | | "
           f"deadline misses {fig['deadline_misses']} |")
     print(f"| planner solve [ms] | {f(pl.get('median_ms'))} | {f(pl.get('p99_ms'))} | {f(pl.get('max_ms'))} | |")

@@ -5,7 +5,8 @@ Keys (a stable interface; extend, never rename)::
     scenario, seed, lockstep, reached_goal, time_to_goal_s, path_length_m, collisions,
     min_clearance_m {quad, payload, cable} x {people, static}, workspace_breaches,
     planner {median_ms, p99_ms, max_ms, failures}, loop {median_ms, p99_ms, deadline_misses},
-    latency_ms {median, p99}, failsafes [ {t_s, text} ], mission_start_s, sim_time_s, final_state
+    latency_ms {median, p99}, mocap_lag_ms {median, p99, max} (real time; empty in lock-step),
+    failsafes [ {t_s, text} ], mission_start_s, sim_time_s, final_state
 
 ``time_to_goal_s``: from ``mission_start_s`` (the planner took over at the start point, onboard event
 "-> nmpc") to the time after which the distance to the (last point) goal stays below 0.2 m (thesis V)
@@ -51,7 +52,7 @@ def _pct(values: list[float], q: float) -> float | None:
 
 
 def onboard_log_figures(log_path: Path) -> dict[str, Any]:
-    solve, loop, lat, events, fails = [], [], [], [], 0
+    solve, loop, lat, lag, events, fails = [], [], [], [], [], 0
     misses = 0
     mission_start = None
     goals: list[tuple[float, list[float]]] = []
@@ -66,6 +67,8 @@ def onboard_log_figures(log_path: Path) -> dict[str, Any]:
             loop.append(float(d["loop_ms"]))
         if d.get("latency_ms") is not None:
             lat.append(float(d["latency_ms"]))
+        if d.get("mocap_lag_s") is not None:  # real time only
+            lag.append(float(d["mocap_lag_s"]) * 1e3)
         misses = max(misses, int(d.get("deadline_misses") or 0))
         plan = d.get("plan")
         if plan:
@@ -83,6 +86,7 @@ def onboard_log_figures(log_path: Path) -> dict[str, Any]:
         "loop": {"median_ms": _pct(loop, 50), "p99_ms": _pct(loop, 99), "deadline_misses": misses,
                  "cycles": len(loop)},
         "latency_ms": {"median": _pct(lat, 50), "p99": _pct(lat, 99)},
+        "mocap_lag_ms": {"median": _pct(lag, 50), "p99": _pct(lag, 99), "max": max(lag) if lag else None},
         "events": events, "mission_start_s": mission_start, "goals": goals,
     }
 
@@ -90,7 +94,8 @@ def onboard_log_figures(log_path: Path) -> dict[str, Any]:
 def compute_metrics(scenario: str, seed: int, lockstep: bool, truth: dict[str, Any], log_path: Path,
                     point_goal: Sequence[float] | None, mission_end_s: float | None = None) -> dict[str, Any]:
     fig = onboard_log_figures(log_path) if log_path.exists() else {
-        "planner": {}, "loop": {}, "latency_ms": {}, "events": [], "mission_start_s": None, "goals": []}
+        "planner": {}, "loop": {}, "latency_ms": {}, "mocap_lag_ms": {}, "events": [], "mission_start_s": None,
+        "goals": []}
     traj = truth.get("trajectory") or []
     t = np.array([r["t_s"] for r in traj], float) if traj else np.zeros(0)
     pos = np.array([r["pos_enu_m"] for r in traj], float) if traj else np.zeros((0, 3))
@@ -125,6 +130,7 @@ def compute_metrics(scenario: str, seed: int, lockstep: bool, truth: dict[str, A
                             for body in ("quad", "payload", "cable")},
         "workspace_breaches": int(cl.get("workspace_breach_count") or 0) if cl else None,
         "planner": fig["planner"], "loop": fig["loop"], "latency_ms": fig["latency_ms"],
+        "mocap_lag_ms": fig["mocap_lag_ms"],
         "failsafes": failsafes, "events": fig["events"], "mission_start_s": t0, "mission_end_s": mission_end_s,
         "goal_enu_m": list(goal) if goal is not None else None,
         "sim_time_s": truth.get("sim_time_s"), "final_state": truth.get("final"),

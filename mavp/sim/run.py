@@ -30,6 +30,7 @@ from mavp.sim.scenario import ResolvedScenario, Scenario, planner_kind, resolve_
 from mavp.zenoh_config import free_tcp_port, peer_config
 
 BRIDGE_STOP_S = 120.0  # a 30-minute flight's truth record is ~70 MB of JSON: writing it takes seconds, more when loaded
+MAV_CMD_STEP, MAV_CMD_HOLD = 31010, 31011  # MAV_CMD_USER_1 / _2: the lock-step bridge's step and hold
 GOAL_WAIT_S = 60.0     # wall time for the onboard process to take the scenario's goal before the take-off
 
 
@@ -78,6 +79,7 @@ class SimRun:
     mavlink_port: int = 0
     mission_end_s: float | None = None
     conductor_port: int = 0
+    _hold_acked: bool = False  # lock-step: the bridge acknowledged the hold at the next fault's time
     restarted: set[str] = field(default_factory=set)
     config_paths: dict[str, Path] = field(default_factory=dict)
     faults_done: list[dict[str, Any]] = field(default_factory=list)
@@ -289,32 +291,40 @@ class SimRun:
         pending = process_faults(sc.faults)
         mav = self._conductor_link() if pending else None
         quiet_until = -math.inf   # no "ended early" verdict while a fault's effect settles
-        while True:
-            self._check_procs()
-            s = state()
-            while pending and s is not None and s.stamp_s >= pending[0].at_s:
-                fault = pending.pop(0)
-                self._carry_out(fault, mav, client)
-                quiet_until = s.stamp_s + (fault.duration_s or 0.0) + 3.0
+        if pending and self.lockstep:  # the bridge stops at the fault's time: it lands on the same period each run
+            self._hold(mav, pending[0].at_s)
+        try:
+            while True:
+                self._check_procs()
                 s = state()
-            if s is not None and s.stamp_s != last_t:
-                last_t = s.stamp_s
-                if goal is not None:
-                    d = math.dist(s.pos_enu_m, goal)
-                    if d < 0.2 and reached_at is None:
-                        reached_at = s.stamp_s
-                    elif d >= 0.2:
-                        reached_at = None
-                    if reached_at is not None and s.stamp_s - reached_at >= sc.end.hold_at_goal_s:
+                while pending and s is not None and self._fault_due(pending[0], s, mav):
+                    fault = pending.pop(0)
+                    self._carry_out(fault, mav, client)
+                    quiet_until = s.stamp_s + (fault.duration_s or 0.0) + 3.0
+                    s = state()
+                    if self.lockstep:
+                        self._hold(mav, pending[0].at_s if pending else None)
+                if s is not None and s.stamp_s != last_t:
+                    last_t = s.stamp_s
+                    if goal is not None:
+                        d = math.dist(s.pos_enu_m, goal)
+                        if d < 0.2 and reached_at is None:
+                            reached_at = s.stamp_s
+                        elif d >= 0.2:
+                            reached_at = None
+                        if reached_at is not None and s.stamp_s - reached_at >= sc.end.hold_at_goal_s:
+                            break
+                    if s.stamp_s >= sc.duration_s:
                         break
-                if s.stamp_s >= sc.duration_s:
-                    break
-                if s.flight_state in ("landed", "idle", "pilot") and s.stamp_s > max(t_start + 1.0, quiet_until):
-                    self.mission_end_s = s.stamp_s
-                    return f"ended early in state {s.flight_state}"
-            if time.monotonic() > wall_limit:
-                raise SimRunError("wall-clock limit reached")
-            time.sleep(0.01)
+                    if s.flight_state in ("landed", "idle", "pilot") and s.stamp_s > max(t_start + 1.0, quiet_until):
+                        self.mission_end_s = s.stamp_s
+                        return f"ended early in state {s.flight_state}"
+                if time.monotonic() > wall_limit:
+                    raise SimRunError("wall-clock limit reached")
+                time.sleep(0.01)
+        finally:
+            if pending and self.lockstep:
+                self._hold(mav, None)  # the rest (the landing) must not stop at a fault that did not come
         self.mission_end_s = state().stamp_s
         if sc.end.land:
             self.say("landing")
@@ -342,6 +352,24 @@ class SimRun:
             raise SimRunError("the conductor's MAVLink link to the bridge saw no HEARTBEAT")
         return mav
 
+    def _hold(self, mav: Any, at_s: float | None) -> None:
+        """Lock-step: the bridge stops before any period would end after ``at_s`` (None: release)."""
+        mav.mav.command_long_send(1, 1, MAV_CMD_HOLD, 0, -1.0 if at_s is None else float(at_s), 0, 0, 0, 0, 0, 0)
+        self._hold_acked = False
+
+    def _fault_due(self, fault: FaultSpec, s: Any, mav: Any) -> bool:
+        """Real time: the vehicle's state has reached the fault's time. Lock-step: the bridge stands at it
+        (it acknowledged the hold: the onboard process has sent its setpoint for that period and waits),
+        so a fault lands on the same period however loaded the machine is."""
+        if not self.lockstep:
+            return bool(s.stamp_s >= fault.at_s)
+        while not self._hold_acked:
+            msg = mav.recv_match(type="COMMAND_ACK", blocking=False)
+            if msg is None:
+                return False
+            self._hold_acked = msg.command == MAV_CMD_HOLD and msg.progress == 100
+        return True
+
     def _carry_out(self, fault: FaultSpec, mav: Any, client: Any) -> None:
         from pymavlink import mavutil
 
@@ -358,9 +386,10 @@ class SimRun:
             self._kill("onboard")
             gap = float(fault.duration_s or 0.0)
             if self.lockstep:  # nobody steps the simulator while the onboard process is down: we do
+                self._hold(mav, None)  # (its last period's step, held at the fault's time, goes first)
                 periods = max(1, round(gap * self.scenario.rate_hz))
                 for _ in range(periods):
-                    mav.mav.command_long_send(1, 1, 31010, 0, 1, 0, 0, 0, 0, 0, 0)  # MAV_CMD_USER_1: one period
+                    mav.mav.command_long_send(1, 1, MAV_CMD_STEP, 0, 1, 0, 0, 0, 0, 0, 0)  # one period
                     mav.recv_match(type="COMMAND_ACK", blocking=True, timeout=2.0)
                     time.sleep(1.0 / self.scenario.rate_hz)  # at about real time
             else:

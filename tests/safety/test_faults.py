@@ -16,6 +16,7 @@ from typer.testing import CliRunner
 from mavp.flightlog import read_records
 from mavp.sim.expect import onboard_events
 from mavp.sim.faultrun import FAULT_DIR, fault_scenarios, fly_and_check
+from mavp.sim.run import SimRun
 from onboard.planner.config import load_planner_config
 
 
@@ -87,6 +88,22 @@ def test_late_mocap_holds_while_late_and_the_flight_resumes(tmp_path: Path) -> N
     m, texts, _ = _fly(tmp_path, "mocap_latency_spike")
     assert _has(texts, "->hold", "mocap stale") and _has(texts, "recovered")
     assert m["reached_goal"]
+
+
+def test_in_real_time_frames_that_arrive_late_keep_the_vehicle_in_hold_until_they_are_on_time(tmp_path: Path) -> None:
+    """Real time: a latency spike's frames arrive steadily, each 0.3 s late. The time since the last arrival
+    is then short; the mocap age adds how late they arrive (onboard.safety.arrival_lag), so HOLD lasts as long
+    as the spike (before session 28 it "recovered" 40 ms after entering, every frame still 0.3 s late)."""
+    ((_, sc),) = fault_scenarios(["mocap_latency_spike"])
+    m = SimRun(sc, tmp_path / "rt", sc.seed, lockstep=False, quiet=True).run()
+    spike = sc.faults[0]
+    start, end = spike.at_s, spike.at_s + (spike.duration_s or 0.0)
+    ev = [(float(e["t_s"]), e["text"]) for e in m["events"] if e.get("t_s") is not None]
+    held = [t for t, x in ev if "->hold" in x and "mocap stale" in x and start <= t <= start + 0.5]
+    assert held, ev
+    recovered = [t for t, x in ev if "recovered from mocap stale" in x and t > held[0]]
+    assert recovered and recovered[0] >= end - 0.1, (held, recovered)
+    assert m["mocap_lag_ms"]["max"] >= 250.0
 
 
 def test_a_lost_person_track_coasts_without_collision(tmp_path: Path) -> None:

@@ -106,6 +106,40 @@ def test_lockstep_advances_one_period_per_setpoint_deterministically_and_nose_do
     assert down < -0.3                                         # thrust 0.6 climbs
 
 
+def test_a_hold_stops_lockstep_time_at_its_instant_until_released_and_the_held_steps_then_go_on(tmp_path):
+    """MAV_CMD_USER_2 (hold): no period ends after its time; it is acknowledged once a step waits there;
+    released, the waiting step finishes (mavp sim's process faults act at an exact simulated time with it)."""
+    proc, c, _ = start(tmp_path, "--lockstep")
+    hold = mav.MAV_CMD_USER_2
+    try:
+        assert c.command(mav.MAV_CMD_USER_1, 2) == mav.MAV_RESULT_ACCEPTED            # t = 0.10 s
+        c.conn.mav.command_long_send(*c.target, hold, 0, 0.25, 0, 0, 0, 0, 0, 0)     # no ack yet: no step waits
+        c.conn.mav.command_long_send(*c.target, mav.MAV_CMD_USER_1, 0, 10, 0, 0, 0, 0, 0, 0)
+        acks, times = [], []
+
+        def seen(m: Any) -> bool:
+            if m.get_type() == "LOCAL_POSITION_NED":
+                times.append(m.time_boot_ms)
+            if m.get_type() == "COMMAND_ACK":
+                acks.append(m.command)
+            return bool(m.get_type() == "COMMAND_ACK" and m.command == hold)
+
+        ack = c.wait(seen)
+        assert ack.result == mav.MAV_RESULT_ACCEPTED and ack.progress == 100
+        assert max(times) == 250 and mav.MAV_CMD_USER_1 not in acks                  # 3 of the 10 periods done
+        assert c.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HEARTBEAT) == mav.MAV_RESULT_ACCEPTED
+        with pytest.raises(TimeoutError):                                             # time stands at 0.25 s
+            c.wait(lambda m: m.get_type() == "LOCAL_POSITION_NED" and m.time_boot_ms > 250, 1.0)
+        assert c.command(hold, -1) == mav.MAV_RESULT_ACCEPTED                          # release
+        times.clear()
+        c.wait(lambda m: seen(m) or (m.get_type() == "COMMAND_ACK" and m.command == mav.MAV_CMD_USER_1))
+        assert times[-1] == 600                                                        # 0.10 + 10 x 0.05 s
+        assert c.command(hold, math.nan) == mav.MAV_RESULT_DENIED
+    finally:
+        proc.__exit__(None, None, None)
+        c.close()
+
+
 def test_streams_follow_simulated_time_and_truth_is_written_with_clearances(tmp_path):
     cfg = tmp_path / "bridge.yaml"
     cfg.write_text("start_pos_enu_m: [0.0, 0.0, 0.0]\n"

@@ -94,3 +94,47 @@ def test_a_subscriber_with_a_callback_sees_only_its_own_vehicle(sessions):
         assert wait_for(lambda: len(seen) >= n + 3)
         assert all(p.frame_seq != 5 for p in seen)
         assert sub.queue.empty()
+
+
+def test_keep_latest_drops_the_oldest_poses_for_a_slow_consumer_and_stays_current(sessions):
+    """A consumer slower than the stream: on Zenoh's thread it works through every pose, falling further
+    behind; with ``keep_latest`` it loses the oldest and the last pose it sees is the last one sent."""
+    sim, onboard = sessions
+
+    def flood(keep_latest: int | None) -> tuple[list[int], float, int]:
+        seen: list[int] = []
+
+        def slow(p: MocapPose) -> None:
+            time.sleep(0.002)  # 2 ms a pose: 500 poses/s at best
+            seen.append(p.frame_seq)
+
+        with MocapSubscriber(onboard, VEHICLE, callback=slow, keep_latest=keep_latest) as sub, \
+                MocapPublisher(sim, VEHICLE) as pub:
+            assert probe_until_connected(pub, lambda: seen)
+            n = -1
+            while n != len(seen):  # the probes worked through
+                n = len(seen)
+                time.sleep(0.3)
+            seen.clear()
+            for seq in range(1, 401):  # 1200 poses at once: 2.4 s of work for the slow consumer
+                pub.publish(frame(seq))
+            t0 = time.monotonic()
+            assert wait_for(lambda: 400 in seen, 30.0)
+            took = time.monotonic() - t0
+            assert sub.callback_errors == 0
+        return [q for q in seen if q > 0], took, sub.superseded
+
+    every, slow_s, _ = flood(None)
+    latest, fast_s, superseded = flood(16)
+    assert sorted(every) == every and len(every) > 1100           # all (one lost under the flood, seen once), ...
+    assert slow_s > 2.0                                            # ... and seconds late
+    assert latest[-3:] == [400] * 3 and len(latest) < 200         # the newest of each body, most old ones dropped
+    assert superseded > 0                                          # (some for a newer pose in the same batch)
+    assert sorted(latest) == latest                                # (still in order)
+    assert fast_s < slow_s / 3
+
+
+def test_keep_latest_needs_a_callback(sessions):
+    _, onboard = sessions
+    with pytest.raises(ValueError, match="callback"):
+        MocapSubscriber(onboard, VEHICLE, keep_latest=8)
