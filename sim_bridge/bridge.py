@@ -31,11 +31,12 @@ Clocks
     LOCAL_POSITION_NED is the "step done" marker.
   - COMMAND_LONG ``MAV_CMD_USER_2`` (31011, "hold") with ``param1 = t`` [s of simulated time]: no period
     may end after t. Steps asked for meanwhile wait (in order; a multi-period step is served up to t).
-    The command is acknowledged (ACCEPTED, progress 100) once a step is waiting at it: time stands at t
-    (or where it was, if t had passed) and the stepping client has sent what it sends for that period
-    (a SET_ATTITUDE_TARGET is applied as it arrives). ``param1 < 0`` releases it (acknowledged at once)
-    and the waiting steps are served. A test conductor uses it to act at an exact simulated time
-    (``mavp sim``'s process faults), so a fault run repeats however loaded the machine is.
+    The command is acknowledged (ACCEPTED, progress 100, ``result_param2`` = t in ms) once a step is
+    waiting at it: time stands at t (or where it was, if t had passed) and the stepping client has sent
+    what it sends for that period (a SET_ATTITUDE_TARGET is applied as it arrives). ``param1 < 0``
+    releases it (acknowledged at once) and the waiting steps are served. A test conductor uses it to act
+    at an exact simulated time (``mavp sim``'s process faults), so a fault run repeats however loaded the
+    machine is.
   - while it waits, HEARTBEAT keeps going at 1 Hz of wall time (so clients find and keep the link) and
     every other command (mode, arm, take-off, parameters) is handled at once without advancing time.
 

@@ -67,6 +67,12 @@ class StepRequest:
     ack_to: tuple[int, int] | None = None
 
 
+def hold_ms(at_s: float) -> int:
+    """A hold's time as its acknowledgement carries it (``result_param2``, int32 ms), so that a client can
+    tell which hold was reached."""
+    return round(min(at_s, 2e6) * 1000.0)
+
+
 @dataclass
 class Hold:
     """Lock-step: no period may end after ``at_s`` [s of simulated time]; acknowledged once reached."""
@@ -373,7 +379,8 @@ class MavlinkServer(TelemetryServer):
         h = self.hold
         if h is not None and not h.acked:
             h.acked = True
-            self._each([h.link], "command_ack", MAV_CMD_HOLD, int(MavResult.ACCEPTED), 100, 0, *h.ack_to)
+            self._each([h.link], "command_ack", MAV_CMD_HOLD, int(MavResult.ACCEPTED), 100, hold_ms(h.at_s),
+                       *h.ack_to)
 
     def _handle_position_target(self, link: Link, msg: Any) -> None:
         pos_ignored = msg.type_mask & 0b111

@@ -31,6 +31,7 @@ from mavp.zenoh_config import free_tcp_port, peer_config
 
 BRIDGE_STOP_S = 120.0  # a 30-minute flight's truth record is ~70 MB of JSON: writing it takes seconds, more when loaded
 MAV_CMD_STEP, MAV_CMD_HOLD = 31010, 31011  # MAV_CMD_USER_1 / _2: the lock-step bridge's step and hold
+HOLD_RESEND_S = 2.0   # wall time without the hold's acknowledgement after which it is sent again
 GOAL_WAIT_S = 60.0     # wall time for the onboard process to take the scenario's goal before the take-off
 
 
@@ -80,6 +81,8 @@ class SimRun:
     mission_end_s: float | None = None
     conductor_port: int = 0
     _hold_acked: bool = False  # lock-step: the bridge acknowledged the hold at the next fault's time
+    _hold_at: float | None = None
+    _hold_sent: float = 0.0    # monotonic time the hold was (last) sent
     restarted: set[str] = field(default_factory=set)
     config_paths: dict[str, Path] = field(default_factory=dict)
     faults_done: list[dict[str, Any]] = field(default_factory=list)
@@ -356,6 +359,7 @@ class SimRun:
         """Lock-step: the bridge stops before any period would end after ``at_s`` (None: release)."""
         mav.mav.command_long_send(1, 1, MAV_CMD_HOLD, 0, -1.0 if at_s is None else float(at_s), 0, 0, 0, 0, 0, 0)
         self._hold_acked = False
+        self._hold_at, self._hold_sent = at_s, time.monotonic()
 
     def _fault_due(self, fault: FaultSpec, s: Any, mav: Any) -> bool:
         """Real time: the vehicle's state has reached the fault's time. Lock-step: the bridge stands at it
@@ -366,8 +370,11 @@ class SimRun:
         while not self._hold_acked:
             msg = mav.recv_match(type="COMMAND_ACK", blocking=False)
             if msg is None:
-                return False
-            self._hold_acked = msg.command == MAV_CMD_HOLD and msg.progress == 100
+                if time.monotonic() - self._hold_sent > HOLD_RESEND_S and self._hold_at is not None:
+                    self._hold(mav, self._hold_at)  # a lost datagram must not stall the run: set it again
+                return False                        # (a step waiting at it is acknowledged anew)
+            self._hold_acked = (msg.command == MAV_CMD_HOLD and msg.progress == 100 and self._hold_at is not None
+                                and msg.result_param2 == round(self._hold_at * 1000.0))  # this hold's, not an old one's
         return True
 
     def _carry_out(self, fault: FaultSpec, mav: Any, client: Any) -> None:

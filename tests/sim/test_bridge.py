@@ -125,11 +125,13 @@ def test_a_hold_stops_lockstep_time_at_its_instant_until_released_and_the_held_s
             return bool(m.get_type() == "COMMAND_ACK" and m.command == hold)
 
         ack = c.wait(seen)
-        assert ack.result == mav.MAV_RESULT_ACCEPTED and ack.progress == 100
+        assert ack.result == mav.MAV_RESULT_ACCEPTED and ack.progress == 100 and ack.result_param2 == 250  # ms
         assert max(times) == 250 and mav.MAV_CMD_USER_1 not in acks                  # 3 of the 10 periods done
         assert c.command(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HEARTBEAT) == mav.MAV_RESULT_ACCEPTED
         with pytest.raises(TimeoutError):                                             # time stands at 0.25 s
             c.wait(lambda m: m.get_type() == "LOCAL_POSITION_NED" and m.time_boot_ms > 250, 1.0)
+        c.conn.mav.command_long_send(*c.target, hold, 0, 0.25, 0, 0, 0, 0, 0, 0)     # sent again (a lost ack):
+        assert c.wait(seen).result_param2 == 250                                      # acknowledged again
         assert c.command(hold, -1) == mav.MAV_RESULT_ACCEPTED                          # release
         times.clear()
         c.wait(lambda m: seen(m) or (m.get_type() == "COMMAND_ACK" and m.command == mav.MAV_CMD_USER_1))
