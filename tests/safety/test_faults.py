@@ -93,16 +93,22 @@ def test_late_mocap_holds_while_late_and_the_flight_resumes(tmp_path: Path) -> N
 def test_in_real_time_frames_that_arrive_late_keep_the_vehicle_in_hold_until_they_are_on_time(tmp_path: Path) -> None:
     """Real time: a latency spike's frames arrive steadily, each 0.3 s late. The time since the last arrival
     is then short; the mocap age adds how late they arrive (onboard.safety.arrival_lag), so HOLD lasts as long
-    as the spike (before session 28 it "recovered" 40 ms after entering, every frame still 0.3 s late)."""
+    as the spike (before session 28 it "recovered" 40 ms after entering, every frame still 0.3 s late).
+
+    The spike is moved to 4.5 s, where the vehicle flies the plan however long a loaded machine took to take
+    off (in real time the take-off's length varies), and the goal is held long enough to outlast it."""
     ((_, sc),) = fault_scenarios(["mocap_latency_spike"])
+    data = sc.model_dump(mode="json", exclude_none=True)
+    data["faults"][0]["at_s"] = 4.5
+    data["end"]["hold_at_goal_s"] = 6.0
+    sc = type(sc).model_validate(data)
     m = SimRun(sc, tmp_path / "rt", sc.seed, lockstep=False, quiet=True).run()
     spike = sc.faults[0]
     start, end = spike.at_s, spike.at_s + (spike.duration_s or 0.0)
-    ev = [(float(e["t_s"]), e["text"]) for e in m["events"] if e.get("t_s") is not None]
-    held = [t for t, x in ev if "->hold" in x and "mocap stale" in x and start <= t <= start + 0.5]
-    assert held, ev
-    recovered = [t for t, x in ev if "recovered from mocap stale" in x and t > held[0]]
-    assert recovered and recovered[0] >= end - 0.1, (held, recovered)
+    cycles = [r.data for r in read_records(tmp_path / "rt" / "onboard.mcap", topics={"/onboard/cycle"})]
+    late = [c["state"] for c in cycles if c["t_s"] is not None and start + 0.3 <= c["t_s"] <= end - 0.05]
+    assert late and "hold" in late, late
+    assert not {"nmpc", "hover"} & set(late), late  # never flown on the late frames as if they were fresh
     assert m["mocap_lag_ms"]["max"] >= 250.0
 
 
