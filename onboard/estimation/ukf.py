@@ -31,11 +31,11 @@ import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 from scipy.linalg import LinAlgError, cholesky
 
+from onboard.codegen import CompileError, NumpyCall, compile_functions
 from onboard.estimation.config import EstimatorConfig
 from onboard.model.integrators import step_function
 from onboard.model.layout import NU, NW, XQ
 from onboard.model.params import N_PARAMS
-from onboard.planner.codegen import CompileError, NumpyCall, compile_functions
 
 N_FORCE = 3  # f_q = [fx, fy, fz], ENU [N]
 
@@ -77,7 +77,7 @@ def _compiled(f: ca.Function) -> ca.Function:
 
 
 def compiled_call(f: ca.Function) -> Callable[..., np.ndarray]:
-    """``f`` built with gcc -O3 (cached on disk like the planner's, :mod:`onboard.planner.codegen`), called on
+    """``f`` built with gcc -O3 (cached on disk like the planner's, :mod:`onboard.codegen`), called on
     numpy arrays through its buffers; its one output as a fresh (rows, cols) array. In casadi's virtual machine
     the sigma-point propagation was about a third of a mocap update (``onboard.estimation.bench.time_updates``,
     the per-update time ``mavp bench estimator`` prints: median 1.5-2.4 ms before, 0.8-1.4 ms after, session 27)."""

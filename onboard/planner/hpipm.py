@@ -41,8 +41,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from onboard.codegen import CompileError, build_shared
 from onboard.planner.blasfeo import BlasfeoChoice, activate
-from onboard.planner.codegen import CompileError, build_shared
 
 MODES = {"speed_abs": 0, "speed": 1, "balance": 2, "robust": 3}
 

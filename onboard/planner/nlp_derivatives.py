@@ -16,7 +16,7 @@ terminal |r_t(x_N)|^2; the slacks enter linearly), and no non-linear term couple
       L_N = sigma |r_t(x_N)|^2 + nu_{N-1} . g(x_N, s_N)
 
 Each stage function is one small SX function, differentiated once, compiled with gcc when
-``solver.compile`` is set (:mod:`onboard.planner.codegen`; cached on disk, independent of N) and mapped over
+``solver.compile`` is set (:mod:`onboard.codegen`; cached on disk, independent of N) and mapped over
 the stages. casadi's default instead differentiates the whole N-stage graph: at N = 200 (the pre-generated
 baseline) 7.5 s to build the Hessian and 2.5 s the Jacobian, and 38 ms per Hessian evaluation (a function of
 4.2 million instructions). ``tests/planner/test_nlp_derivatives.py`` checks both against that default.
@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import casadi as ca
 
+from onboard.codegen import compile_functions
 from onboard.model.layout import NU, NX
 from onboard.model.params import N_PARAMS
-from onboard.planner.codegen import compile_functions
 from onboard.planner.problem import NS, PlannerProblem
 
 NZ = NU + NX + NS                          # decision variables per stage

@@ -25,13 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from onboard.codegen import NumpyCall
 from onboard.model.geometry import ellipsoid_axes_from_cuboid
 from onboard.model.layout import NU, NX, POS, VEL
 from onboard.model.params import CABLE_LENGTH_INDEX, VehicleParams
 from onboard.planner import refuge, stall, swing_up
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, PlanningMethod, RawOutcome
-from onboard.planner.codegen import NumpyCall
 from onboard.planner.config import PlannerConfig, SolverMethod
 from onboard.planner.nlp import IpoptMethod
 from onboard.planner.problem import NS, PlannerProblem, StageParameters

@@ -18,7 +18,7 @@ dropped, the linearisation handed over as dense per-stage blocks through casadi'
 through casadi's ``conic('hpipm')`` (``casadi``, kept as the cross-check; a test compares the two steps).
 The per-stage linearisation is one SX function mapped over the horizon in an MX function, so its size
 does not grow with N; with ``solver.compile`` the whole linearisation (and the plan assessment) is
-generated as C, compiled with gcc -O3 and cached on disk (:mod:`onboard.planner.codegen`): a few seconds
+generated as C, compiled with gcc -O3 and cached on disk (:mod:`onboard.codegen`): a few seconds
 for a first build, ~0.1 s to load.
 
 Row screening (``solver.qp_row_screen``, direct backend): a row (collision or workspace) whose value at the
@@ -40,12 +40,12 @@ import time
 import casadi as ca
 import numpy as np
 
+from onboard.codegen import NumpyCall, compile_functions
 from onboard.model.layout import NU, NX
 from onboard.model.params import N_PARAMS
 from onboard.planner.assess import assess_function
 from onboard.planner.base import Iterate, RawOutcome
 from onboard.planner.blasfeo import activate
-from onboard.planner.codegen import NumpyCall, compile_functions
 from onboard.planner.hpipm import StructuredQp
 from onboard.planner.problem import FREE_STAGES, NS, SLOT_FIELDS, PlannerProblem
 

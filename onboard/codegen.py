@@ -1,9 +1,11 @@
-"""Compile CasADi functions to C with gcc -O3 and cache the shared library on disk.
+"""Compile CasADi functions to C with gcc -O3 and cache the shared library on disk (the planner's solvers and
+the estimator's sigma-point propagation use it; it lived in ``onboard.planner`` until session 28).
 
 The cache key is the SHA-256 of the generated C source (with the compiler command and CasADi version), so
 any change to the problem, the model or the vehicle-independent structure yields a new build, and a
 restart with an unchanged problem loads the cached library in milliseconds. Cache directory:
-``$MAVP_CACHE_DIR`` or ``~/.cache/mavp``, subdirectory ``planner``. A first build shows progress on stderr.
+``$MAVP_CACHE_DIR`` or ``~/.cache/mavp``, subdirectory ``planner`` (its name kept, so existing caches hold).
+A first build shows progress on stderr.
 """
 
 from __future__ import annotations
