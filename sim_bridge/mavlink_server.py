@@ -34,11 +34,10 @@ import numpy as np
 
 from mavp import frames
 from sim_bridge.autopilot import Autopilot, CopterMode, MavResult, Severity
+from sim_bridge.lockstep import MAV_CMD_HOLD, MAV_CMD_STEP, hold_ms
 from sim_bridge.mavlink_telemetry import (
     DATA_STREAMS,
     DEFAULT_INTERVALS_S,
-    MAV_CMD_HOLD,
-    MAV_CMD_STEP,
     MAX_STEPS_PER_COMMAND,
     NAMES_BY_ID,
     Link,
@@ -65,12 +64,6 @@ class StepRequest:
     periods: int
     link: Link | None = None
     ack_to: tuple[int, int] | None = None
-
-
-def hold_ms(at_s: float) -> int:
-    """A hold's time as its acknowledgement carries it (``result_param2``, int32 ms), so that a client can
-    tell which hold was reached."""
-    return round(min(at_s, 2e6) * 1000.0)
 
 
 @dataclass

@@ -66,8 +66,6 @@ CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mav.MAV_PROTOCOL_CAPABILI
                 | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mav.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mav.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | 255   # "ArduCopter 4.5.0 official"-like
-MAV_CMD_STEP = mav.MAV_CMD_USER_1
-MAV_CMD_HOLD = mav.MAV_CMD_USER_2  # lock-step: stop advancing at a simulated time (sim_bridge.bridge)
 MAX_STEPS_PER_COMMAND = 100_000
 
 

@@ -28,9 +28,9 @@ from mavp.sim.faults import FaultSpec, apply_to_configs, process_faults
 from mavp.sim.metrics import compute_metrics
 from mavp.sim.scenario import ResolvedScenario, Scenario, planner_kind, resolve_scenario
 from mavp.zenoh_config import free_tcp_port, peer_config
+from sim_bridge.lockstep import MAV_CMD_HOLD, MAV_CMD_STEP, hold_ms
 
 BRIDGE_STOP_S = 120.0  # a 30-minute flight's truth record is ~70 MB of JSON: writing it takes seconds, more when loaded
-MAV_CMD_STEP, MAV_CMD_HOLD = 31010, 31011  # MAV_CMD_USER_1 / _2: the lock-step bridge's step and hold
 HOLD_RESEND_S = 2.0   # wall time without the hold's acknowledgement after which it is sent again
 GOAL_WAIT_S = 60.0     # wall time for the onboard process to take the scenario's goal before the take-off
 
@@ -374,7 +374,7 @@ class SimRun:
                     self._hold(mav, self._hold_at)  # a lost datagram must not stall the run: set it again
                 return False                        # (a step waiting at it is acknowledged anew)
             self._hold_acked = (msg.command == MAV_CMD_HOLD and msg.progress == 100 and self._hold_at is not None
-                                and msg.result_param2 == round(self._hold_at * 1000.0))  # this hold's, not an old one's
+                                and msg.result_param2 == hold_ms(self._hold_at))  # this hold's, not an old one's
         return True
 
     def _carry_out(self, fault: FaultSpec, mav: Any, client: Any) -> None:
