@@ -22,15 +22,14 @@ from typing import Annotated, Any
 import typer
 
 from mavp.flightlog import jsonable
+from mavp.sim.scenario import Scenario, load_scenario
 
 
-def bench_scenario(people: int, duration_s: float, rate_hz: float) -> Any:
+def bench_scenario(people: int, duration_s: float, rate_hz: float) -> Scenario:
     """The thesis' two-people scene (configs/scenarios/two_people.yaml: walkers start clear of the vehicle and
     move from the mission start), with ``people`` walkers, ``duration_s`` long, no landing. Walkers past the
     file's two start on the rows y = +-1.1 m (the ellipse keeps within |y| <= 0.4 m). Before session 28 the
     bench's walkers started at the origin and moved from t = 0: one walked through the taking-off vehicle."""
-    from mavp.sim.scenario import load_scenario
-
     data = load_scenario("two_people").model_dump(mode="json", exclude_none=True)
     walkers = data["obstacles"]
     taken = {tuple(w["position_m"][:2]) for w in walkers}
@@ -43,7 +42,7 @@ def bench_scenario(people: int, duration_s: float, rate_hz: float) -> Any:
         walkers.append({**walkers[i % 2], "name": f"person{i + 1}", "position_m": [x, y, 0.9]})
     data.update({"name": f"bench_stack_{people}_people", "duration_s": duration_s, "rate_hz": rate_hz,
                  "obstacles": walkers[:people], "end": {**data["end"], "land": False}})
-    return type(load_scenario("two_people")).model_validate(data)
+    return Scenario.model_validate(data)
 
 
 def bench_stack(

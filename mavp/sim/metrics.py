@@ -5,7 +5,7 @@ Keys (a stable interface; extend, never rename)::
     scenario, seed, lockstep, reached_goal, time_to_goal_s, path_length_m, collisions,
     min_clearance_m {quad, payload, cable} x {people, static}, workspace_breaches,
     planner {median_ms, p99_ms, max_ms, failures}, loop {median_ms, p99_ms, deadline_misses},
-    latency_ms {median, p99}, mocap_lag_ms {median, p99, max} (real time; empty in lock-step),
+    latency_ms {median, p99}, mocap_lag_ms {median, p99, max} (real time; null in lock-step),
     failsafes [ {t_s, text} ], mission_start_s, sim_time_s, final_state
 
 ``time_to_goal_s``: from ``mission_start_s`` (the planner took over at the start point, onboard event
