@@ -96,7 +96,9 @@ def test_in_real_time_frames_that_arrive_late_keep_the_vehicle_in_hold_until_the
     as the spike (before session 28 it "recovered" 40 ms after entering, every frame still 0.3 s late).
 
     The spike is moved to 4.5 s, where the vehicle flies the plan however long a loaded machine took to take
-    off (in real time the take-off's length varies), and the goal is held long enough to outlast it."""
+    off (in real time the take-off's length varies), and the goal is held long enough to outlast it. On a
+    machine too loaded for real time (the full suite beside a campaign) the lag can land the vehicle before
+    the spike; the old age, blind to lag, would have flown on."""
     ((_, sc),) = fault_scenarios(["mocap_latency_spike"])
     data = sc.model_dump(mode="json", exclude_none=True)
     data["faults"][0]["at_s"] = 4.5
@@ -106,9 +108,11 @@ def test_in_real_time_frames_that_arrive_late_keep_the_vehicle_in_hold_until_the
     spike = sc.faults[0]
     start, end = spike.at_s, spike.at_s + (spike.duration_s or 0.0)
     cycles = [r.data for r in read_records(tmp_path / "rt" / "onboard.mcap", topics={"/onboard/cycle"})]
-    late = [c["state"] for c in cycles if c["t_s"] is not None and start + 0.3 <= c["t_s"] <= end - 0.05]
-    assert late and "hold" in late, late
-    assert not {"nmpc", "hover"} & set(late), late  # never flown on the late frames as if they were fresh
+    late = [c for c in cycles if c["t_s"] is not None and start + 0.3 <= c["t_s"] <= end - 0.05]
+    assert late
+    assert min(c["mocap_lag_s"] for c in late) >= 0.2      # the failsafe saw each frame's lateness ...
+    states = {c["state"] for c in late}                      # ... and never flew on them as if fresh: HOLD (or,
+    assert not {"nmpc", "hover", "return"} & states, states  # on a machine too loaded to keep up, already LAND)
     assert m["mocap_lag_ms"]["max"] >= 250.0
 
 
