@@ -49,7 +49,8 @@ class OnboardConfig(StrictModel):
     mocap_keep_latest: int | None = Field(
         128, ge=1, le=100_000, description="real time: mocap poses wait in a Zenoh ring of this many newest "
         "samples (about 13 frames of 10 bodies), and of what waits only the newest pose of each body is used; a "
-        "process that falls behind drops old poses and its estimate stays current (mavp.wire.MocapSubscriber). Lock-step takes every pose; None: every pose in "
+        "process that falls behind drops old poses and its estimate stays current (mavp.wire.MocapSubscriber). "
+        "Lock-step takes every pose; None: every pose in "
         "real time too, on Zenoh's thread (can fall seconds behind on a loaded machine)")
     estimator: str = "kinematic"
     failsafe: FailsafeConfig = Field(default_factory=lambda: FailsafeConfig())
