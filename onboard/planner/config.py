@@ -260,8 +260,10 @@ class Scout(StrictModel):
     coarse stages instead of the fine plan and the refuge (:mod:`onboard.planner.scout`); off: the refuge then."""
 
     enabled: bool = True
-    horizon: int = Field(default=20, ge=2, le=200, description="coarse stages")
-    dt_s: float = Field(default=0.15, gt=0, description="coarse stage length [s] (20 x 0.15 s: a 3 s horizon)")
+    horizon: int = Field(default=30, ge=2, le=200, description="coarse stages (30 x 0.15 s: a 4.5 s horizon; "
+                         "session 29: with 20, a 3 s horizon, the vehicle waited in a corner while a mover walked "
+                         "into it and met it on the way out, 1 of 16 runs among 8 movers on each plant)")
+    dt_s: float = Field(default=0.15, gt=0, description="coarse stage length [s]")
     starts: int = Field(default=9, ge=1, le=33, description="the previous plan shifted, plus starts - 1 guesses "
                         "tilting at the limit in evenly spaced directions (8: every 45 deg; with 4, one of 32 "
                         "recorded many_movers runs met a mover on the north wall that 8 directions avoid)")

@@ -55,7 +55,7 @@ def test_the_planner_flies_the_scouts_plan_while_threatened_for_its_hold_after_t
     x = model.hover_state((1.5, 0.9, 1.2))
     goal = (1.5, 0.9, 1.2)                   # hovering at the goal; a person walks along y = 0.9 at it from 3 m
     r = pl.solve(x, goal, [person("w", -1.5, 0.9, vx=1.0)])
-    assert r.message.startswith("scout 20 x 0.15 s") and r.status.fresh
+    assert r.message.startswith(f"scout {cfg.scout.horizon} x {cfg.scout.dt_s:g} s") and r.status.fresh
     assert r.x_traj.shape == (cfg.horizon + 1, 16) and r.u_traj.shape == (cfg.horizon, 3)
     coarse = pl._scout.coarse.problem
     assert coarse.N == 20 and coarse.dt == pytest.approx(0.15)
