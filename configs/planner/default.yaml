@@ -104,11 +104,11 @@ swing_up:                   # ours: pump the payload's swing sideways while shor
   enabled: true             # clears (the high bar): at N = 18 a plan from a hover does not find the swing, stops
   range_m: 1.5              # the obstacle's centre at most this far ahead along the line to the goal
   offset_m: 0.5             # the goal's sideways offset, against the payload's sideways swing rate
-scout:                      # ours: while a person walks at the vehicle (the refuge's threat test), fly a 3 s
+scout:                      # ours: while a person walks at the vehicle (the refuge's threat test), fly a 4.5 s
   enabled: true             # plan searched from several starts on coarse stages (onboard/planner/scout.py);
                             # false: the refuge instead
-  horizon: 20               # coarse stages ...
-  dt_s: 0.15                # ... of 0.15 s: 3 s ahead
+  horizon: 30               # coarse stages ... (20 until session 29: 3 s ahead, and the vehicle waited in a
+  dt_s: 0.15                # ... of 0.15 s: 4.5 s ahead      corner a mover walked into)
   starts: 9                 # the previous plan shifted, and 8 guesses tilting at the limit (every 45 deg)
   iterations: 5             # Gauss-Newton SQP iterations a start
   guesses_per_period: 1     # tilt guesses tried each period, in turn (all of them when the search begins)

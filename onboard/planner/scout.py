@@ -8,7 +8,9 @@ a corner or against a wall, which a walker then closed. Replayed closed-loop fro
 them; a 3 s horizon *and* five starts did, on coarse stages as well as on fine ones.
 
 The scout is that search, made cheap: the same problem (one model, one objective, the same people and walls)
-on coarse stages (``horizon`` x ``dt_s``, by default 20 x 0.15 s = 3 s), solved by the Gauss-Newton SQP
+on coarse stages (``horizon`` x ``dt_s``, by default 30 x 0.15 s = 4.5 s; 20 x 0.15 s = 3 s until session 29, when
+among 8 movers the vehicle waited in a corner that a slow mover walked into, and met it on the way out: 3 s ahead
+the corner still looked clear), solved by the Gauss-Newton SQP
 (``iterations`` a start) from its own previous plan, shifted, and from ``starts - 1`` guesses that tilt at the
 limit in evenly spaced directions for the first half of the horizon. The plan of least objective (eq 26, slack
 priced in) wins. While a person is a threat (the refuge's test, :func:`onboard.planner.refuge.threats`) the
