@@ -109,7 +109,8 @@ scout:                      # ours: while a person walks at the vehicle (the ref
                             # false: the refuge instead
   horizon: 30               # coarse stages ... (20 until session 29: 3 s ahead, and the vehicle waited in a
   dt_s: 0.15                # ... of 0.15 s: 4.5 s ahead      corner a mover walked into)
-  starts: 9                 # the previous plan shifted, and 8 guesses tilting at the limit (every 45 deg)
+  starts: 9                 # the previous plan shifted, and 8 guesses tilting at the limit (every 45 deg) ...
+  guess_tilt_s: 1.5         # ... for 1.5 s, then level
   iterations: 5             # Gauss-Newton SQP iterations a start
   guesses_per_period: 1     # tilt guesses tried each period, in turn (all of them when the search begins)
   hold_s: 0.5               # flies on this long after the last threat [s]

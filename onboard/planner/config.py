@@ -267,6 +267,9 @@ class Scout(StrictModel):
     starts: int = Field(default=9, ge=1, le=33, description="the previous plan shifted, plus starts - 1 guesses "
                         "tilting at the limit in evenly spaced directions (8: every 45 deg; with 4, one of 32 "
                         "recorded many_movers runs met a mover on the north wall that 8 directions avoid)")
+    guess_tilt_s: float | None = Field(
+        default=1.5, gt=0, description="each tilt guess tilts at the limit this long, at most half the horizon, "
+        "then levels [s] (1.5: as in the 3 s search of sessions 25-28); null: half the horizon")
     iterations: int = Field(default=5, ge=1, description="Gauss-Newton SQP iterations a start")
     guesses_per_period: int = Field(
         default=1, ge=1, description="tilt guesses tried each period beside the previous plan, in turn (all "

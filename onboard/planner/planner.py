@@ -107,7 +107,8 @@ class Planner:
         cfg = self.config.replace(horizon=sc.horizon, dt_s=sc.dt_s, refuge={"enabled": False},
                                   deadlock={"enabled": False}, swing_up={"enabled": False}, scout={"enabled": False},
                                   solver={"method": "rti", "max_iterations": sc.iterations})
-        return Scout(Planner(cfg, self.vehicle, progress=False), sc.starts, sc.guesses_per_period, self.config.dt_s)
+        return Scout(Planner(cfg, self.vehicle, progress=False), sc.starts, sc.guesses_per_period, self.config.dt_s,
+                     sc.guess_tilt_s)
 
     def _input_map(self) -> np.ndarray:
         """M (2, 2): horizontal velocity gained per unit [pitch, roll] command from hover (the one model's

@@ -10,12 +10,13 @@ them; a 3 s horizon *and* five starts did, on coarse stages as well as on fine o
 The scout is that search, made cheap: the same problem (one model, one objective, the same people and walls)
 on coarse stages (``horizon`` x ``dt_s``, by default 30 x 0.15 s = 4.5 s; 20 x 0.15 s = 3 s until session 29, when
 among 8 movers the vehicle waited in a corner that a slow mover walked into, and met it on the way out: 3 s ahead
-the corner still looked clear), solved by the Gauss-Newton SQP
-(``iterations`` a start) from its own previous plan, shifted, and from ``starts - 1`` guesses that tilt at the
-limit in evenly spaced directions for the first half of the horizon. The plan of least objective (eq 26, slack
-priced in) wins. While a person is a threat (the refuge's test, :func:`onboard.planner.refuge.threats`) the
-planner flies the scout's first input, its plan resampled onto the fine stages; it then warm-starts the fine
-planner, which takes over again when no one walks at the vehicle.
+the corner still looked clear), solved by the Gauss-Newton SQP (``iterations`` a start) from its own previous plan,
+shifted, and from ``starts - 1`` guesses that tilt at the limit in evenly spaced directions for ``guess_tilt_s``
+(1.5 s, half the 3 s horizon the guesses were tried with in sessions 25-26; half of today's 4.5 s would ask for
+5.9 m/s, out of the room), then level. The plan of least objective (eq 26, slack priced in) wins. While a person
+is a threat (the refuge's test, :func:`onboard.planner.refuge.threats`) the planner flies the scout's first input,
+its plan resampled onto the fine stages; it then warm-starts the fine planner, which takes over again when no
+one walks at the vehicle.
 
 In real time a solve may be given a budget (the onboard loop's ``planner_budget_fraction`` of the period): the
 starts are then tried in order while the time left holds one more, and the guesses a search could not try are
@@ -39,16 +40,17 @@ if TYPE_CHECKING:
     from onboard.planner.planner import Planner
 
 
-def tilt_inputs(planner: Planner, k: int) -> list[np.ndarray]:
-    """k input sequences U (3, N) that tilt at the limit for the first half of the planner's horizon, then
-    level, in evenly spaced directions (the first along +pitch)."""
+def tilt_inputs(planner: Planner, k: int, tilt_s: float | None = None) -> list[np.ndarray]:
+    """k input sequences U (3, N) that tilt at the limit for the first half of the planner's horizon (at most
+    ``tilt_s`` [s] of it), then level, in evenly spaced directions (the first along +pitch)."""
     pr = planner.problem
     tilt = math.radians(planner.config.limits.tilt_max_deg)
+    n_tilt = pr.N // 2 if tilt_s is None else min(pr.N // 2, max(1, round(tilt_s / pr.dt)))
     out = []
     for j in range(k):
         a = 2 * math.pi * j / k
         U = np.zeros((NU, pr.N))
-        U[:2, : pr.N // 2] = np.array([[tilt * math.cos(a)], [tilt * math.sin(a)]])
+        U[:2, :n_tilt] = np.array([[tilt * math.cos(a)], [tilt * math.sin(a)]])
         out.append(np.clip(U, pr.u_lb[:, None], pr.u_ub[:, None]))
     return out
 
@@ -75,11 +77,12 @@ class Scout:
     """The search on a coarse planner (built by :class:`onboard.planner.planner.Planner` from its own config:
     refuge, deadlock breaker, swing-up and scout off, the scout's horizon and stage length)."""
 
-    def __init__(self, coarse: Planner, starts: int, guesses_per_period: int, period_s: float) -> None:
+    def __init__(self, coarse: Planner, starts: int, guesses_per_period: int, period_s: float,
+                 guess_tilt_s: float | None = None) -> None:
         self.coarse = coarse
         self.period_s = period_s
         self.guesses_per_period = guesses_per_period
-        self._guesses = tilt_inputs(coarse, starts - 1)
+        self._guesses = tilt_inputs(coarse, starts - 1, guess_tilt_s)
         self._plan: PlanResult | None = None   # the last period's chosen plan
         self._next = 0                         # the tilt guess to try next
         self.tried = self.offered = 0          # the last search's starts: tried, and offered before a budget

@@ -48,6 +48,19 @@ def test_the_tilt_guesses_are_at_the_limit_in_evenly_spaced_directions_for_half_
     assert all(np.all(g[:2, 10:] == 0) and np.all(g[2] == 0) for g in guesses)
 
 
+def test_a_guess_tilts_for_guess_tilt_s_at_most_half_the_horizon_and_the_scout_takes_the_configs(small_config,
+                                                                                                 vehicle) -> None:
+    pl = Planner(small_config.replace(horizon=30, dt_s=0.15), vehicle, progress=False)
+    tilted = [int(np.sum(np.any(g[:2] != 0, axis=0))) for g in tilt_inputs(pl, 4, tilt_s=1.5)]
+    assert tilted == [10] * 4                                          # 1.5 s of the 4.5 s, then level
+    assert all(np.all(g[:2, 10:] == 0) for g in tilt_inputs(pl, 4, tilt_s=1.5))
+    assert [int(np.sum(np.any(g[:2] != 0, axis=0))) for g in tilt_inputs(pl, 4, tilt_s=9.0)] == [15] * 4  # half
+    cfg = _scouting(small_config, horizon=30, guess_tilt_s=0.6)
+    guesses = Planner(cfg, vehicle, progress=False)._scout._guesses
+    assert len(guesses) == cfg.scout.starts - 1
+    assert all(int(np.sum(np.any(g[:2] != 0, axis=0))) == 4 for g in guesses)   # 0.6 s of 0.15 s stages
+
+
 def test_the_planner_flies_the_scouts_plan_while_threatened_for_its_hold_after_then_its_own(small_config,
                                                                                            vehicle) -> None:
     cfg = _scouting(small_config, hold_s=0.1)
@@ -58,7 +71,7 @@ def test_the_planner_flies_the_scouts_plan_while_threatened_for_its_hold_after_t
     assert r.message.startswith(f"scout {cfg.scout.horizon} x {cfg.scout.dt_s:g} s") and r.status.fresh
     assert r.x_traj.shape == (cfg.horizon + 1, 16) and r.u_traj.shape == (cfg.horizon, 3)
     coarse = pl._scout.coarse.problem
-    assert coarse.N == 20 and coarse.dt == pytest.approx(0.15)
+    assert cfg.scout.horizon == coarse.N and coarse.dt == pytest.approx(cfg.scout.dt_s)
     scout_plan = pl._scout._plan
     np.testing.assert_allclose(r.u_traj[0], scout_plan.u_traj[0])           # its first input is flown
     np.testing.assert_allclose(r.u_traj[:3], np.repeat(scout_plan.u_traj[:1], 3, axis=0))  # for a whole coarse stage
