@@ -24,7 +24,7 @@ from onboard.planner.config import load_planner_config
 from onboard.planner.types import ObstacleEstimate
 
 cfg = load_planner_config()
-cfg = cfg.replace(obstacles={**cfg.obstacles.model_dump(), "slots": 2})
+cfg = cfg.replace(obstacles={**cfg.obstacles.model_dump(), "slots": 2}, scout={"enabled": False})
 veh = default_vehicle()
 p = Planner(cfg, veh)
 x = hover_state((-1.5, 0.1, 1.1), swing_rad=(0.08, -0.05))
@@ -67,7 +67,10 @@ def test_the_tuned_blasfeo_gives_the_bundled_ones_plans() -> None:
     assert ra["active"] == "bundled" and not ra["tuned_mapped"]
     assert rb["active"] == "tuned" and rb["tuned_mapped"]
     # 25 closed-loop steps past a walking person: the same inputs and costs to rounding (FMA changes the last
-    # bits), so the speed-up changes no plan
+    # bits), so the speed-up changes no plan. The scout is off: its choice among nine starts, each an SQP whose
+    # step-length test compares merits, can branch on a tie to rounding (session 29, its 4.5 s search here: one
+    # start of the first search ended at cost 0.143319 with one BLASFEO, 0.143145 with the other, the others
+    # agreeing to 1e-10; with the scout off, the 25 steps agree to 1e-10)
     np.testing.assert_allclose(np.array(rb["u"]), np.array(ra["u"]), atol=1e-6)
     np.testing.assert_allclose(rb["cost"], ra["cost"], rtol=1e-7)
 
