@@ -107,8 +107,8 @@ swing_up:                   # ours: pump the payload's swing sideways while shor
 scout:                      # ours: while a person walks at the vehicle (the refuge's threat test), fly a 4.5 s
   enabled: true             # plan searched from several starts on coarse stages (onboard/planner/scout.py);
                             # false: the refuge instead
-  horizon: 30               # coarse stages ... (20 until session 29: 3 s ahead, and the vehicle waited in a
-  dt_s: 0.15                # ... of 0.15 s: 4.5 s ahead      corner a mover walked into)
+  horizon: 30               # coarse stages ...
+  dt_s: 0.15                # ... of 0.15 s: 4.5 s ahead (20 stages, 3 s, until session 29: docs/evaluation.md)
   starts: 9                 # the previous plan shifted, and 8 guesses tilting at the limit (every 45 deg) ...
   guess_tilt_s: 1.5         # ... for 1.5 s, then level
   iterations: 5             # Gauss-Newton SQP iterations a start
