@@ -19,6 +19,9 @@ Subcommands (each documents its options with ``--help``)::
 
 from __future__ import annotations
 
+import sys
+from typing import Any
+
 import typer
 
 app = typer.Typer(help="MAVP: NMPC flight stack for a quadrotor with a swung payload among people.",
@@ -52,52 +55,66 @@ def setup_blasfeo(
     typer.echo(f"tuned BLASFEO ({blasfeo.TARGET}): {path}")
 
 
-def _register() -> None:
-    from groundstation.cli import GOAL_CONTEXT_SETTINGS, arm, goal, ground, hold, land, resume, takeoff
-    from mavp.sim.cli import sim
-    from onboard.cli import onboard
-    from sim_bridge.cli import bridge
-    from sim_bridge.demo import demo
+# Each subcommand lives in its own module; importing them all costs every `mavp` process about 1.5 s of CPU
+# (SciPy's stats for the estimator's bench, pymavlink for the bridge demo, ...), and `mavp sim` starts three.
+# So a process registers only the subcommand it was started for; `mavp`, `mavp --help` or an unknown name
+# registers them all (the help lists them, typer says what is wrong). The order is the help's order.
+_COMMANDS: tuple[tuple[str, str, str], ...] = (        # (name, module, function)
+    ("bridge", "sim_bridge.cli", "bridge"),
+    ("onboard", "onboard.cli", "onboard"),
+    ("bridge-demo", "sim_bridge.demo", "demo"),
+    ("ground", "groundstation.cli", "ground"),
+    ("sim", "mavp.sim.cli", "sim"),
+    ("goal", "groundstation.cli", "goal"),
+    ("arm", "groundstation.cli", "arm"),
+    ("takeoff", "groundstation.cli", "takeoff"),
+    ("hold", "groundstation.cli", "hold"),
+    ("resume", "groundstation.cli", "resume"),
+    ("land", "groundstation.cli", "land"),
+    ("eval", "mavp.eval.cli", "eval_campaign"),
+    ("identify", "onboard.identify.cli", "identify"),
+    ("excite", "onboard.identify.cli", "excite"),
+    ("review", "mavp.review.cli", "review"),
+    ("soak", "mavp.sim.soak", "soak"),
+    ("faults", "mavp.sim.faultrun", "faults"),
+)
+_BENCHES: tuple[tuple[str, str, str], ...] = (
+    ("stack", "mavp.sim.bench", "bench_stack"),
+    ("planner", "onboard.planner.bench", "bench_planner"),
+    ("estimator", "onboard.estimation.bench", "bench_estimator"),
+)
 
-    app.command("bridge", help=bridge.__doc__)(bridge)
-    app.command("onboard", help=onboard.__doc__)(onboard)
-    app.command("bridge-demo", help=demo.__doc__)(demo)
-    app.command("ground", help=ground.__doc__)(ground)
-    app.command("sim", help=sim.__doc__)(sim)
-    app.command("goal", help=goal.__doc__, context_settings=GOAL_CONTEXT_SETTINGS)(goal)
-    for fn in (arm, takeoff, hold, resume, land):
-        app.command(fn.__name__, help=fn.__doc__)(fn)
-    from mavp.eval.cli import eval_campaign
-    from mavp.review.cli import review
 
-    app.command("eval", help=eval_campaign.__doc__)(eval_campaign)
-    from onboard.identify.cli import excite, identify
+def wanted(argv: list[str]) -> tuple[set[str], set[str]]:
+    """The subcommands and benches a process started with ``argv`` (``sys.argv``) registers: the one named,
+    else all of them."""
+    names = {n for n, _, _ in _COMMANDS}
+    benches = {n for n, _, _ in _BENCHES}
+    first = argv[1] if len(argv) > 1 else ""
+    if first == "version":
+        return set(), set()
+    if first in names:
+        return {first}, set()
+    if first == "bench" and len(argv) > 2 and argv[2] in benches:
+        return set(), {argv[2]}
+    return names, benches
 
-    app.command("identify", help=identify.__doc__)(identify)
-    app.command("excite", help=excite.__doc__)(excite)
-    from mavp.sim.bench import bench_stack
 
-    app.command("review", help=review.__doc__)(review)
-    from mavp.sim.soak import soak
+def _register(argv: list[str]) -> None:
+    import importlib
 
-    app.command("soak", help=soak.__doc__)(soak)
-    from mavp.sim.faultrun import faults
-
-    app.command("faults", help=faults.__doc__)(faults)
-
-    bench_app.command("stack", help=bench_stack.__doc__)(bench_stack)
-    try:
-        from onboard.planner.bench import bench_planner
-    except ImportError:  # pragma: no cover - planner package not installed yet
-        pass
-    else:
-        bench_app.command("planner", help=bench_planner.__doc__)(bench_planner)
-    try:
-        from onboard.estimation.bench import bench_estimator
-    except ImportError:  # pragma: no cover
-        pass
-    else:
-        bench_app.command("estimator", help=bench_estimator.__doc__)(bench_estimator)
+    commands, benches = wanted(argv)
+    for name, module, attr in _COMMANDS:
+        if name in commands:
+            fn = getattr(importlib.import_module(module), attr)
+            extra: dict[str, Any] = {}
+            if name == "goal":
+                extra["context_settings"] = importlib.import_module(module).GOAL_CONTEXT_SETTINGS
+            app.command(name, help=fn.__doc__, **extra)(fn)
+    for name, module, attr in _BENCHES:
+        if name in benches:
+            fn = getattr(importlib.import_module(module), attr)
+            bench_app.command(name, help=fn.__doc__)(fn)
 
 
 @app.command("version")
@@ -108,7 +125,7 @@ def version() -> None:
     typer.echo(__version__)
 
 
-_register()
+_register(sys.argv)
 
 
 def main() -> None:

@@ -46,8 +46,6 @@ from typing import Literal
 
 import numpy as np
 from pydantic import Field, model_validator
-from scipy.optimize import brentq
-from scipy.stats import truncnorm
 
 from mavp.schema import StrictModel
 from mavp.wire import WireError, check_name
@@ -165,6 +163,9 @@ class ObstacleTruth:
 @lru_cache(maxsize=64)
 def _truncnorm_loc(mean: float, std: float, lo: float, hi: float) -> float:
     """Location of a normal(loc, std) truncated to [lo, hi] whose mean is ``mean``."""
+    from scipy.optimize import brentq  # here, not at the top: every `mavp` process imports this module
+    from scipy.stats import truncnorm  # (scenario files), only the simulator draws walks (~1 s of start-up)
+
     def excess(loc: float) -> float:
         a, b = (lo - loc) / std, (hi - loc) / std
         return float(truncnorm.mean(a, b, loc=loc, scale=std)) - mean
@@ -250,6 +251,8 @@ class World:
         assert m.rng is not None
         loc = _truncnorm_loc(s.mean_speed_m_s, s.speed_std_m_s, s.min_speed_m_s, s.max_speed_m_s)
         a, b = (s.min_speed_m_s - loc) / s.speed_std_m_s, (s.max_speed_m_s - loc) / s.speed_std_m_s
+        from scipy.stats import truncnorm
+
         v = float(truncnorm.rvs(a, b, loc=loc, scale=s.speed_std_m_s, random_state=m.rng))
         return min(max(v, s.min_speed_m_s), s.max_speed_m_s)
 

@@ -11,18 +11,7 @@ from an excitation flight, by the thesis' method:
    (:mod:`onboard.identify.data` reads commands and mocap responses, :mod:`onboard.identify.fit` fits each
    channel's (b1 s + b0)/(s^2 + a1 s + a0) by simulation error, :mod:`onboard.identify.pipeline` prints the
    fits beside Table 7-2 and writes the vehicle file).
+
+The package itself imports nothing: every ``mavp`` process loads the CLI that registers ``mavp identify``,
+and the fit's SciPy modules (``scipy.signal``, ``scipy.optimize``) added about a second to each one's start.
 """
-
-from onboard.identify.fit import (
-    FitResult,
-    IdentificationError,
-    SecondOrderTF,
-    Segment,
-    balanced_realisation,
-    fit_output_error,
-    nrmse_fit_percent,
-    simulate,
-)
-
-__all__ = ["FitResult", "IdentificationError", "SecondOrderTF", "Segment", "balanced_realisation",
-           "fit_output_error", "nrmse_fit_percent", "simulate"]
