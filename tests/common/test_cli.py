@@ -22,7 +22,7 @@ def test_the_named_subcommand_alone_is_registered_and_anything_else_registers_al
 
 
 def _modules_after(argv: list[str]) -> set[str]:
-    code = ("import json, sys; sys.argv = %r; import mavp.cli; print(json.dumps(sorted(sys.modules)))" % argv)
+    code = f"import json, sys; sys.argv = {argv!r}; import mavp.cli; print(json.dumps(sorted(sys.modules)))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     return set(json.loads(out.stdout))
 
