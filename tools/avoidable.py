@@ -30,6 +30,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from groundstation.config import GroundConfig
+from groundstation.goals import EllipseProgram, make_program
+from mavp.wire import GoalOrbit
 from onboard.model import load_vehicle, payload_position, step
 from onboard.model.kinematics import swing_from_positions
 from onboard.model.layout import NX, POS, SWING, SWING_RATE, VEL, XC
@@ -62,6 +65,15 @@ class Run:
     workspace: tuple[np.ndarray, np.ndarray]
     vehicle: VehicleParams           # the true plant's (mass, cable and drag scaled as flown)
     planner_overrides: dict[str, Any]
+    orbit: GoalOrbit | None = None   # a moving goal (the ground's ellipse program)
+    orbit_t0_s: float = 0.0          # when it began moving: the first cycle after the mission start
+
+    def goal_at(self, t: float) -> np.ndarray:
+        """The goal the onboard process flew for at simulated time t: the orbit's point ``t - orbit_t0_s`` after
+        it began moving (``onboard.loop``'s ``_move_goal``; it waits at its start before), else ``goal``."""
+        if self.orbit is None:
+            return self.goal
+        return np.asarray(self.orbit.position(max(0.0, t - self.orbit_t0_s)), float)
 
 
 def load_run(run_dir: Path) -> Run:
@@ -82,6 +94,11 @@ def load_run(run_dir: Path) -> Run:
     if t0 is None:
         raise SystemExit(f"{run_dir}: no mission start in metrics.json")
     i0 = int(np.searchsorted([r["t_s"] for r in keep], t0))
+    orbit = None
+    ground = run_dir / "config" / "ground.yaml"
+    if ground.is_file():   # absent in trimmed test data (tools.trim_run keeps bridge and onboard)
+        program = make_program(GroundConfig.model_validate(yaml.safe_load(ground.read_text()) or {}).goal)
+        orbit = program.orbit if isinstance(program, EllipseProgram) else None
     return Run(
         t=np.array([r["t_s"] for r in keep]), pq=np.array([r["pos_enu_m"] for r in keep]),
         vq=np.array([r["vel_enu_m_s"] for r in keep]), pl=np.array([r["payload_pos_enu_m"] for r in keep]),
@@ -89,7 +106,8 @@ def load_run(run_dir: Path) -> Run:
         movers={n: np.array([r["obstacles"][n] for r in keep]) for n in sizes}, sizes=sizes,
         goal=np.asarray(metrics["goal_enu_m"], float), start=np.asarray(keep[i0]["pos_enu_m"], float),
         mission_start_s=float(t0), workspace=(np.asarray(ws["min_m"], float), np.asarray(ws["max_m"], float)),
-        vehicle=vehicle, planner_overrides=onboard.get("planner_overrides") or {})
+        vehicle=vehicle, planner_overrides=onboard.get("planner_overrides") or {}, orbit=orbit,
+        orbit_t0_s=float(t0) + load_planner_config().replace(**(onboard.get("planner_overrides") or {})).dt_s)
 
 
 def first_event(run: Run, metrics: dict[str, Any]) -> tuple[float, str] | None:

@@ -2,7 +2,7 @@
 
     .venv/bin/python -m tools.avoidable_loop RUN_DIR [RUN_DIR ...] [--lookback-s 2] [--after-s 1]
         [--solver rti|ipopt] [--starts K] [--choose objective|outcome] [--horizon-s H] [--ipopt-iterations M]
-        [--set SECTION.KEY=VALUE ...]
+        [--set SECTION.KEY=VALUE ...] [--at-s T]
 
 :mod:`tools.avoidable` asks whether one converged plan from the true state, knowing everything, avoids the first
 contact with a mover (or the first workspace exit); this asks what a *receding-horizon* planner would have done
@@ -13,6 +13,13 @@ wind, lag or mocap noise), and judges the flight up to ``--after-s`` after the e
 out of the workspace box). The planner knows what the flown one knew: the nominal vehicle model (the run's
 ``vehicle``), the run's planner overrides, and the movers' true centres and velocities each period (the flown
 planner's estimates, noise-free), predicted as it predicts them.
+
+``--at-s T`` replays around mission time T instead (a close approach of a run without contact, e.g. among two
+people), and every replay also gives the least distance to a mover's S_o (beta_o 0.2, the thesis' closest
+approach, as ``mavp.eval.derive`` scores a run) beside the flown one's. A moving goal (the ground station's ellipse,
+``config/ground.yaml``) moves as the onboard process moved it. The movers walk as recorded: walkers who react to
+the vehicle (``keep_away_m``) reacted to the flown vehicle, not to the replayed one, so the longer a replay departs
+from the flight, the less it says.
 
 ``--solver rti`` is the flown planner itself (refuge, scout, deadlock breaker and all; it starts cold, from a hover
 guess). ``--solver ipopt`` solves every period to convergence, warm-started from its own shifted plan; ``--starts
@@ -40,7 +47,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from onboard.model import load_vehicle, step
+from mavp.eval.derive import BETA_O_M, point_ellipsoid_distance
+from onboard.model import load_vehicle, payload_position, step
+from onboard.model.geometry import ellipsoid_axes_from_cuboid
 from onboard.model.layout import NX, POS
 from onboard.planner.config import load_planner_config
 from onboard.planner.metrics import clearance_m
@@ -63,6 +72,7 @@ class Replay:
     """One closed-loop replay's outcome."""
 
     least_clearance_m: float     # to any mover's cuboid, over the judged window (< 0: contact)
+    least_so_m: float            # of the quadrotor or payload point to any mover's S_o (beta_o 0.2; mavp.eval.derive)
     worst_exit_m: float          # largest excursion of the quadrotor or payload point out of the room
     first_contact_s: float | None
     first_exit_s: float | None
@@ -147,13 +157,26 @@ def predicted_miss_m(planner: Planner, plan: PlanResult, obs: list[ObstacleEstim
     return depth + out
 
 
+def so_distance_m(run: Run, t: float, x: np.ndarray) -> float:
+    """The least metric distance of state x's quadrotor or payload point to a mover's S_o at time t (the thesis'
+    closest approach, as ``mavp.eval.derive`` scores a run; negative inside)."""
+    least = math.inf
+    p = np.stack([x[POS], payload_position(x, run.vehicle)])
+    for name, c in run.movers.items():
+        ci = np.array([np.interp(t, run.t, c[:, d]) for d in range(3)])
+        d = point_ellipsoid_distance(p, np.stack([ci, ci]), ellipsoid_axes_from_cuboid(run.sizes[name], BETA_O_M))
+        least = min(least, float(np.min(d)))
+    return least
+
+
 def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, t_from: float, t_to: float,
            substeps: int = 4, choose: str = "objective", progress: bool = False) -> Replay:
-    """Fly ``planner`` closed-loop on the true plant from the true state at ``t_from`` to ``t_to``."""
+    """Fly ``planner`` closed-loop on the true plant from the true state at ``t_from`` to ``t_to``. A moving goal
+    (``Run.orbit``) moves as the onboard process moved it, and the planner keeps its own eq 28 start as there."""
     i0 = max(1, min(int(np.searchsorted(run.t, t_from)), len(run.t) - 2))
     x, t = true_state(run, i0), float(run.t[i0])
     dt = planner.config.dt_s
-    least, worst = math.inf, 0.0
+    least, least_so, worst = math.inf, math.inf, 0.0
     first_contact: float | None = None
     first_exit: float | None = None
     warm: tuple[np.ndarray, np.ndarray] | None = None
@@ -162,9 +185,10 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
     t_end = min(t_to, float(run.t[-1]))
     while t + dt <= t_end + 1e-9:
         obs = _movers_at(run, t)
+        goal, start = run.goal_at(t), (None if run.orbit is not None else run.start)
         t0 = time.perf_counter()
         if solver == "rti":
-            plan = planner.solve(x, run.goal, obs, start_enu_m=run.start)
+            plan = planner.solve(x, goal, obs, start_enu_m=start)
         else:
             seeds: list[tuple[np.ndarray, np.ndarray] | None] = [warm]  # None at first: the hover guess
             seeds += tilt_guesses(planner, x, starts - 1)
@@ -174,7 +198,7 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
                 planner.reset()
                 if seed is not None:
                     planner.seed_trajectory(*seed)
-                p = planner.solve(x, run.goal, obs, start_enu_m=run.start)
+                p = planner.solve(x, goal, obs, start_enu_m=start)
                 key = (predicted_miss_m(planner, p, obs, run.workspace) if choose == "outcome" else 0.0, p.cost)
                 if best is None or key < best_key:
                     best, best_key = p, key
@@ -188,6 +212,7 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
             t += dt / substeps
             cl, out = judge(run, t, x)
             least, worst = min(least, cl), max(worst, out)
+            least_so = min(least_so, so_distance_m(run, t, x))
             if cl < 0 and first_contact is None:
                 first_contact = t
             if out > EXIT_TOL_M and first_exit is None:
@@ -198,15 +223,37 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
                   f"{least * 100:+.1f} cm, {max(0.0, worst) * 100:.1f} cm out", file=sys.stderr, flush=True)
         if not np.all(np.isfinite(x)) or x.shape != (NX,):
             raise RuntimeError(f"{run_dir}: the replay diverged at t = {t:.2f} s")
-    return Replay(least, worst, first_contact, first_exit, float(np.median(times)) if times else math.nan, periods)
+    return Replay(least, least_so, worst, first_contact, first_exit, float(np.median(times)) if times else math.nan,
+                  periods)
+
+
+def flown_so_m(run: Run, t_from: float, t_to: float) -> float:
+    """The recorded flight's least distance to a mover's S_o over [t_from, t_to] (as :func:`so_distance_m`)."""
+    k = (run.t >= t_from) & (run.t <= t_to)
+    least = math.inf
+    for name, c in run.movers.items():
+        axes = ellipsoid_axes_from_cuboid(run.sizes[name], BETA_O_M)
+        for p in (run.pq[k], run.pl[k]):
+            if len(p):
+                least = min(least, float(np.min(point_ellipsoid_distance(p, c[k], axes))))
+    return least
 
 
 def replay_run(run_dir: Path, lookback_s: float, after_s: float, solver: str, starts: int,
                horizon_s: float | None, choose: str = "objective", ipopt_iterations: int | None = None,
-               progress: bool = False, sets: list[str] | None = None, sqp_iterations: int = 10) -> str:
+               progress: bool = False, sets: list[str] | None = None, sqp_iterations: int = 10,
+               at_s: float | None = None) -> str:
+    """One run's replay around its first contact or exit, or around ``at_s`` (mission time) if given."""
     metrics = json.loads((run_dir / "metrics.json").read_text())
     run = load_run(run_dir)
-    ev = first_event(run, metrics)
+    if at_s is not None:
+        t_ev = run.mission_start_s + at_s
+        if not run.t[0] < t_ev <= run.t[-1]:
+            raise SystemExit(f"{run_dir}: --at-s {at_s} is outside the recorded flight "
+                             f"({run.t[0] - run.mission_start_s:.2f} to {run.t[-1] - run.mission_start_s:.2f} s)")
+        ev: tuple[float, str] | None = (t_ev, "the moment asked for")
+    else:
+        ev = first_event(run, metrics)
     if ev is None:
         return f"{run_dir}: no contact with a mover and no workspace exit in the mission"
     t_e, what = ev
@@ -221,6 +268,8 @@ def replay_run(run_dir: Path, lookback_s: float, after_s: float, solver: str, st
             f"N = {planner.problem.N} from {t_from - m0:.2f} s: {'AVOIDED' if r.avoided else 'missed'} "
             f"(least clearance {r.least_clearance_m * 100:+.1f} cm, first contact {at(r.first_contact_s)}; "
             f"{max(0.0, r.worst_exit_m) * 100:.1f} cm out, first exit {at(r.first_exit_s)}; "
+            f"least distance to S_o {r.least_so_m * 100:+.1f} cm, flown "
+            f"{flown_so_m(run, t_from, t_e + after_s) * 100:+.1f} cm; "
             f"{r.periods} periods, solve median {r.solve_median_s * 1e3:.0f} ms)")
 
 
@@ -243,12 +292,14 @@ def main() -> None:
     cli.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                      help="a planner-config change on top of the run's, e.g. refuge.switch_gain_m=0.3 (repeatable)")
     cli.add_argument("--progress", action="store_true", help="a line on stderr every 10 periods")
+    cli.add_argument("--at-s", type=float, default=None, help="replay around this moment (mission time [s]) instead "
+                     "of the first contact or exit, e.g. a close approach of a run that had neither")
     a = cli.parse_args()
     if a.starts < 1:
         cli.error("--starts must be >= 1")
     for d in a.runs:
         print(replay_run(d, a.lookback_s, a.after_s, a.solver, a.starts, a.horizon_s, a.choose, a.ipopt_iterations,
-                         a.progress, a.sets, a.sqp_iterations), flush=True)
+                         a.progress, a.sets, a.sqp_iterations, a.at_s), flush=True)
 
 
 if __name__ == "__main__":

@@ -1,14 +1,18 @@
 """``python -m tools.avoidable_loop``, the closed-loop replay of a run's last seconds before a miss with another
 solver, on the synthetic run directories of ``test_avoidable``: a lone walker seen 2 s ahead is avoided by the
-flown planner and by the converged one; a walker already at the vehicle at the mission start is not."""
+flown planner and by the converged one; a walker already at the vehicle at the mission start is not; a moment
+asked for is scored by the distance to S_o; a moving goal moves as it did in flight."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
 
 from tests.eval.test_avoidable import ROOT, _run_dir
 
@@ -48,3 +52,39 @@ def test_a_planner_change_on_top_of_the_runs_is_flown_and_a_malformed_one_refuse
                           cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert typo.returncode != 0 and "--set:" in typo.stderr and "did you mean 'enabled'" in typo.stderr
     assert "Traceback" not in typo.stderr
+
+
+def test_a_moment_asked_for_is_replayed_and_scored_by_the_distance_to_s_o(tmp_path: Path) -> None:
+    # a still walker level with the hover, 2 m east: the quadrotor's distance to its S_o (semi-axis sqrt(3)/2 x 0.5
+    # + beta_o 0.2 = 0.633 m) is 2 - 0.633 = 1.367 m, in the flight and in a replay that holds the hover
+    d = _run_dir(tmp_path, [0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [0.0, 0.0, 0.0], t_contact=0.0)
+    m = json.loads((d / "metrics.json").read_text())
+    m["collision_events"] = []
+    (d / "metrics.json").write_text(json.dumps(m))
+    out = _replay(d, "--lookback-s", "1.0", "--after-s", "0.5", "--solver", "rti", "--at-s", "2.0")
+    assert "the moment asked for at 2.00 s" in out and "from 1.00 s" in out and "30 periods" in out
+    replayed = float(out.split("least distance to S_o ")[1].split(" cm")[0])
+    flown = float(out.split(", flown ")[1].split(" cm")[0])
+    assert flown == pytest.approx(136.7, abs=0.05)
+    assert replayed == pytest.approx(136.7, abs=1.0)        # the hover held to a centimetre
+    late = subprocess.run([sys.executable, "-m", "tools.avoidable_loop", str(d), "--at-s", "9.0"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert late.returncode != 0 and "outside the recorded flight" in late.stderr and "Traceback" not in late.stderr
+
+
+def test_a_moving_goal_moves_as_the_onboard_process_moved_it(tmp_path: Path) -> None:
+    from groundstation.goals import EllipseProgram
+    from tools.avoidable import load_run
+
+    d = _run_dir(tmp_path, [1.6, 0.0, 1.4], [-2.0, 1.0, 0.9], [0.0, 0.0, 0.0], t_contact=0.0)
+    ellipse = {"kind": "ellipse", "semi_axes_m": [1.6, 0.4], "height_m": 1.4, "period_s": 8.0}
+    (d / "config" / "ground.yaml").write_text(yaml.safe_dump({"goal": ellipse}))
+    run = load_run(d)
+    orbit = EllipseProgram((0.0, 0.0), (1.6, 0.4), 1.4, 8.0).orbit
+    assert run.orbit == orbit
+    # it waits at its start until the first cycle after the mission start (t = 0, one 0.05 s period), then moves
+    assert np.allclose(run.goal_at(0.0), [1.6, 0.0, 1.4]) and np.allclose(run.goal_at(0.05), [1.6, 0.0, 1.4])
+    assert np.allclose(run.goal_at(2.05), orbit.position(2.0))
+    assert np.allclose(run.goal_at(2.05), [0.0, 0.4, 1.4], atol=1e-9)   # a quarter lap, anticlockwise: north
+    (d / "config" / "ground.yaml").unlink()
+    assert load_run(d).orbit is None and np.allclose(load_run(d).goal_at(2.0), [1.6, 0.0, 1.4])
