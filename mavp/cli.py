@@ -55,7 +55,7 @@ def setup_blasfeo(
     typer.echo(f"tuned BLASFEO ({blasfeo.TARGET}): {path}")
 
 
-# Each subcommand lives in its own module; importing them all costs every `mavp` process about 1.5 s of CPU
+# Each subcommand lives in its own module; importing them all cost every `mavp` process about 2 s of CPU
 # (SciPy's stats for the estimator's bench, pymavlink for the bridge demo, ...), and `mavp sim` starts three.
 # So a process registers only the subcommand it was started for; `mavp`, `mavp --help` or an unknown name
 # registers them all (the help lists them, typer says what is wrong). The order is the help's order.

@@ -163,8 +163,8 @@ class ObstacleTruth:
 @lru_cache(maxsize=64)
 def _truncnorm_loc(mean: float, std: float, lo: float, hi: float) -> float:
     """Location of a normal(loc, std) truncated to [lo, hi] whose mean is ``mean``."""
-    from scipy.optimize import brentq  # here, not at the top: every `mavp` process imports this module
-    from scipy.stats import truncnorm  # (scenario files), only the simulator draws walks (~1 s of start-up)
+    from scipy.optimize import brentq  # here, not at the top: every process that reads a scenario file
+    from scipy.stats import truncnorm  # imports this module, and only the simulator draws walks
 
     def excess(loc: float) -> float:
         a, b = (lo - loc) / std, (hi - loc) / std

@@ -12,6 +12,6 @@ from an excitation flight, by the thesis' method:
    channel's (b1 s + b0)/(s^2 + a1 s + a0) by simulation error, :mod:`onboard.identify.pipeline` prints the
    fits beside Table 7-2 and writes the vehicle file).
 
-The package itself imports nothing: every ``mavp`` process loads the CLI that registers ``mavp identify``,
-and the fit's SciPy modules (``scipy.signal``, ``scipy.optimize``) added about a second to each one's start.
+The package itself imports nothing, so that loading ``mavp identify``'s command does not load the fit's SciPy
+modules (``scipy.signal``, ``scipy.optimize``).
 """
