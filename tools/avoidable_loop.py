@@ -47,9 +47,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from mavp.eval.derive import BETA_O_M, point_ellipsoid_distance
+from mavp.eval.derive import closest_approach_m
 from onboard.model import load_vehicle, payload_position, step
-from onboard.model.geometry import ellipsoid_axes_from_cuboid
 from onboard.model.layout import NX, POS
 from onboard.planner.config import load_planner_config
 from onboard.planner.metrics import clearance_m
@@ -160,13 +159,8 @@ def predicted_miss_m(planner: Planner, plan: PlanResult, obs: list[ObstacleEstim
 def so_distance_m(run: Run, t: float, x: np.ndarray) -> float:
     """The least metric distance of state x's quadrotor or payload point to a mover's S_o at time t (the thesis'
     closest approach, as ``mavp.eval.derive`` scores a run; negative inside)."""
-    least = math.inf
-    p = np.stack([x[POS], payload_position(x, run.vehicle)])
-    for name, c in run.movers.items():
-        ci = np.array([np.interp(t, run.t, c[:, d]) for d in range(3)])
-        d = point_ellipsoid_distance(p, np.stack([ci, ci]), ellipsoid_axes_from_cuboid(run.sizes[name], BETA_O_M))
-        least = min(least, float(np.min(d)))
-    return least
+    centres = {name: np.array([[np.interp(t, run.t, c[:, d]) for d in range(3)]]) for name, c in run.movers.items()}
+    return float(closest_approach_m(x[POS][None], payload_position(x, run.vehicle)[None], centres, run.sizes)[0])
 
 
 def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, t_from: float, t_to: float,
@@ -230,13 +224,9 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
 def flown_so_m(run: Run, t_from: float, t_to: float) -> float:
     """The recorded flight's least distance to a mover's S_o over [t_from, t_to] (as :func:`so_distance_m`)."""
     k = (run.t >= t_from) & (run.t <= t_to)
-    least = math.inf
-    for name, c in run.movers.items():
-        axes = ellipsoid_axes_from_cuboid(run.sizes[name], BETA_O_M)
-        for p in (run.pq[k], run.pl[k]):
-            if len(p):
-                least = min(least, float(np.min(point_ellipsoid_distance(p, c[k], axes))))
-    return least
+    if not k.any():
+        return math.inf
+    return float(closest_approach_m(run.pq[k], run.pl[k], {n: c[k] for n, c in run.movers.items()}, run.sizes).min())
 
 
 def replay_run(run_dir: Path, lookback_s: float, after_s: float, solver: str, starts: int,

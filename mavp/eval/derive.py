@@ -47,6 +47,19 @@ CLOSE_M = TWO_PEOPLE_MIN_FROM_LIMIT_M
 CLOSE_MERGE_S = 0.2
 
 
+def closest_approach_m(pq: np.ndarray, pl: np.ndarray, centres: dict[str, np.ndarray],
+                       sizes: dict[str, np.ndarray]) -> np.ndarray:
+    """The thesis' closest approach per sample (n,): the least metric distance of the quadrotor point pq (n, 3)
+    or the payload point pl (n, 3) to any mover's S_o (semi-axes sqrt(3)/2 size + ``BETA_O_M``), the movers'
+    centres (n, 3) per sample by name; +inf without movers."""
+    closest = np.full(len(pq), np.inf)
+    for name, c in centres.items():
+        axes = ellipsoid_axes_from_cuboid(sizes[name], BETA_O_M)
+        closest = np.minimum(closest, np.minimum(point_ellipsoid_distance(pq, c, axes),
+                                                 point_ellipsoid_distance(pl, c, axes)))
+    return closest
+
+
 def point_ellipsoid_distance(p: np.ndarray, center: np.ndarray, axes: np.ndarray) -> np.ndarray:
     """Metric distance from points p (n, 3) to the ellipsoid surface (centre (3,) or one per point (n, 3));
     negative inside (approximate there).
@@ -168,16 +181,10 @@ def derive(truth: dict[str, Any], metrics: dict[str, Any], obstacles: Sequence[d
     # closest approach to the dynamic obstacles' S_o (thesis VI-B)
     sizes = {o["name"]: np.asarray(o.get("size_m", (0.5, 0.5, 1.8)), float) for o in obstacles
              if o.get("kind", "static") != "static"}
-    closest = np.full(len(tw), np.inf)
     recs = [r for r, keep in zip(traj, w, strict=True) if keep]
-    for name, size in sizes.items():
-        if not all(name in (r.get("obstacles") or {}) for r in recs):
-            continue
-        c = np.array([r["obstacles"][name] for r in recs], float)
-        axes = ellipsoid_axes_from_cuboid(size, BETA_O_M)
-        dq = point_ellipsoid_distance(pqw, c, axes)   # one centre per sample
-        dl = point_ellipsoid_distance(plw, c, axes)
-        closest = np.minimum(closest, np.minimum(dq, dl))
+    centres = {name: np.array([r["obstacles"][name] for r in recs], float) for name in sizes
+               if all(name in (r.get("obstacles") or {}) for r in recs)}
+    closest = closest_approach_m(pqw, plw, centres, sizes)
     if sizes and np.isfinite(closest).any():
         res["min_ellipsoid_distance_m"] = float(closest.min())
         res["close_approaches"] = close_approaches(tw, closest)
