@@ -80,6 +80,7 @@ class SimRun:
     mavlink_port: int = 0
     mission_end_s: float | None = None
     conductor_port: int = 0
+    conductor: bool = False    # a conductor link even without process faults (``mavp soak``: goals at set times)
     _hold_acked: bool = False  # lock-step: the bridge acknowledged the hold at the next fault's time
     _hold_at: float | None = None
     _hold_sent: float = 0.0    # monotonic time the hold was (last) sent
@@ -168,7 +169,7 @@ class SimRun:
         sc = self.scenario
         self.out.mkdir(parents=True, exist_ok=True)
         self.zenoh_port, self.mavlink_port = free_tcp_port(), _free_udp_port()
-        if process_faults(sc.faults):  # the conductor's own MAVLink link (a second ground station)
+        if process_faults(sc.faults) or self.conductor:  # the conductor's own MAVLink link (a second GCS)
             self.conductor_port = _free_udp_port()
             self.extra_mavlink = (*self.extra_mavlink, f"udpout:127.0.0.1:{self.conductor_port}")
         cfg = self._write_configs()
@@ -292,10 +293,10 @@ class SimRun:
         wall_limit = time.monotonic() + max(600.0, 20 * sc.duration_s)
         last_t = -1.0
         pending = process_faults(sc.faults)
-        mav = self._conductor_link() if pending else None
+        mav = self.conductor_link() if pending else None
         quiet_until = -math.inf   # no "ended early" verdict while a fault's effect settles
         if pending and self.lockstep:  # the bridge stops at the fault's time: it lands on the same period each run
-            self._hold(mav, pending[0].at_s)
+            self.hold(mav, pending[0].at_s)
         try:
             while True:
                 self._check_procs()
@@ -306,7 +307,7 @@ class SimRun:
                     quiet_until = s.stamp_s + (fault.duration_s or 0.0) + 3.0
                     s = state()
                     if self.lockstep:
-                        self._hold(mav, pending[0].at_s if pending else None)
+                        self.hold(mav, pending[0].at_s if pending else None)
                 if s is not None and s.stamp_s != last_t:
                     last_t = s.stamp_s
                     if goal is not None:
@@ -327,7 +328,7 @@ class SimRun:
                 time.sleep(0.01)
         finally:
             if pending and self.lockstep:
-                self._hold(mav, None)  # the rest (the landing) must not stop at a fault that did not come
+                self.hold(mav, None)  # the rest (the landing) must not stop at a fault that did not come
         self.mission_end_s = state().stamp_s
         if sc.end.land:
             self.say("landing")
@@ -347,7 +348,8 @@ class SimRun:
 
 
     # --- faults carried out by the conductor ------------------------------------------------------
-    def _conductor_link(self) -> Any:
+    def conductor_link(self) -> Any:
+        """The conductor's MAVLink link to the bridge (with process faults or ``conductor``)."""
         from pymavlink import mavutil
 
         mav = mavutil.mavlink_connection(f"udpin:127.0.0.1:{self.conductor_port}", source_system=250)
@@ -355,7 +357,7 @@ class SimRun:
             raise SimRunError("the conductor's MAVLink link to the bridge saw no HEARTBEAT")
         return mav
 
-    def _hold(self, mav: Any, at_s: float | None) -> None:
+    def hold(self, mav: Any, at_s: float | None) -> None:
         """Lock-step: the bridge stops before any period would end after ``at_s`` (None: release)."""
         mav.mav.command_long_send(1, 1, MAV_CMD_HOLD, 0, -1.0 if at_s is None else float(at_s), 0, 0, 0, 0, 0, 0)
         self._hold_acked = False
@@ -367,11 +369,17 @@ class SimRun:
         so a fault lands on the same period however loaded the machine is."""
         if not self.lockstep:
             return bool(s.stamp_s >= fault.at_s)
+        return self.at_hold(mav)
+
+    def at_hold(self, mav: Any) -> bool:
+        """Whether the bridge stands at the hold set last (it acknowledged it: the onboard process has sent
+        its setpoint for that period and waits), polling without blocking; a hold unacknowledged for
+        ``HOLD_RESEND_S`` of wall time is sent again (a lost datagram must not stall the run)."""
         while not self._hold_acked:
             msg = mav.recv_match(type="COMMAND_ACK", blocking=False)
             if msg is None:
                 if time.monotonic() - self._hold_sent > HOLD_RESEND_S and self._hold_at is not None:
-                    self._hold(mav, self._hold_at)  # a lost datagram must not stall the run: set it again
+                    self.hold(mav, self._hold_at)  # a lost datagram must not stall the run: set it again
                 return False                        # (a step waiting at it is acknowledged anew)
             self._hold_acked = (msg.command == MAV_CMD_HOLD and msg.progress == 100 and self._hold_at is not None
                                 and msg.result_param2 == hold_ms(self._hold_at))  # this hold's, not an old one's
@@ -393,7 +401,7 @@ class SimRun:
             self._kill("onboard")
             gap = float(fault.duration_s or 0.0)
             if self.lockstep:  # nobody steps the simulator while the onboard process is down: we do
-                self._hold(mav, None)  # (its last period's step, held at the fault's time, goes first)
+                self.hold(mav, None)  # (its last period's step, held at the fault's time, goes first)
                 periods = max(1, round(gap * self.scenario.rate_hz))
                 for _ in range(periods):
                     mav.mav.command_long_send(1, 1, MAV_CMD_STEP, 0, 1, 0, 0, 0, 0, 0, 0)  # one period

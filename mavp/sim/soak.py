@@ -2,7 +2,8 @@
 
 Four people walk at random (thesis VI-B.2 statistics); every ``goal_period_s`` of simulated time a new
 seeded random goal is sent (one inside a person's bounding ellipsoid is rejected by the onboard process
-and another is drawn). The onboard process's resident memory is sampled throughout. Verdicts (issue 8):
+and another is drawn) while the simulator stands at that time (the bridge's lock-step hold), so a seed's flight
+repeats however loaded the machine is. The onboard process's resident memory is sampled throughout. Verdicts (issue 8):
 no collision; memory flat (RSS growth < 5 % from the end of the warm-up to the end); deadline misses < 1 %
 of the control cycles; the log complete (readable to the end, no gap longer than two control periods).
 
@@ -62,7 +63,7 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
                        "position_m": [(-2.4, 2.4)[i % 2], (-0.9, 0.9)[(i // 2) % 2], 0.9]} for i in range(people)],
         "end": {"land": True}, "obstacles_start_with_mission": True,  # nobody walks into the take-off
     })
-    run = SimRun(sc, Path(out), seed, lockstep=True, quiet=quiet)
+    run = SimRun(sc, Path(out), seed, lockstep=True, quiet=quiet, conductor=True)
     rng = np.random.default_rng(seed)
     lo, hi = np.array([-2.5, -1.1, 1.0]), np.array([2.5, 1.1, 1.8])
     rss: list[tuple[float, float]] = []
@@ -73,14 +74,20 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
         with zenoh.open(peer_config(listen=["tcp/127.0.0.1:0"], connect=[run.hub()])) as session:
             client = GroundClient(session, run.vehicle_ns, timeout_s=5.0, source="mavp-soak")
             client.subscribe()
+            mav = run.conductor_link()
             t0 = run.take_off(client)
-            next_goal, next_rss = t0, t0
+            # goals are sent while the simulator stands still at their time (the bridge's hold), so each
+            # reaches the same control period however loaded the machine is and a seed repeats; the first on
+            # the whole second after the mission start (this process sees the start a period or two late)
+            next_goal: float | None = float(math.ceil(t0 + 0.5))
+            next_rss = t0
+            run.hold(mav, next_goal)
             wall_limit = time.monotonic() + max(300.0, 4 * duration_s)
             while True:
                 run._check_procs()
                 s = client.state
                 t = s.stamp_s if s is not None else t0
-                if t >= next_goal:
+                if next_goal is not None and run.at_hold(mav):
                     for _ in range(10):  # a goal inside a person is refused: draw another
                         sent += 1
                         reply = client.send_goal(tuple(float(v) for v in rng.uniform(lo, hi)), timeout_s=5.0)
@@ -88,6 +95,9 @@ def run_soak(out: Path, duration_s: float = 1800.0, people: int = 4, goal_period
                             accepted += 1
                             break
                     next_goal += goal_period_s
+                    if next_goal >= duration_s:
+                        next_goal = None
+                    run.hold(mav, next_goal)  # None: released to the end
                 if t >= next_rss:
                     mb = rss_mb(run.procs["onboard"].popen.pid)
                     if mb is not None:
