@@ -114,6 +114,7 @@ scout:                      # ours: while a person walks at the vehicle (the ref
   iterations: 5             # Gauss-Newton SQP iterations a start
   guesses_per_period: 1     # tilt guesses tried each period, in turn (all of them when the search begins)
   hold_s: 0.5               # flies on this long after the last threat [s]
+  refresh_slack: null       # ours, off: a warm search whose best plan needs more slack than this tries every guess
 solver:
   method: rti               # Gauss-Newton RTI on a structured QP (HPIPM); "ipopt" is the reference
   max_iterations: 1         # SQP iterations per control period (1: real-time iteration)

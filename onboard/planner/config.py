@@ -274,6 +274,11 @@ class Scout(StrictModel):
     guesses_per_period: int = Field(
         default=1, ge=1, description="tilt guesses tried each period beside the previous plan, in turn (all "
         "starts - 1 when the search begins afresh); starts - 1: every guess every period")
+    refresh_slack: float | None = Field(
+        default=None, ge=0, description="ours, off by default (null): when a search from the previous plan (and "
+        "this period's guesses) finds no plan needing less slack than this (eq 37's s_c, a depth into S_o as a "
+        "fraction of the quadric; or a wall's), every other tilt guess is tried that period too, as a search begun "
+        "afresh. Session 30's soak contact was flown on such a plan (slack 0.6-0.97 for 1.2 s)")
     hold_s: float = Field(default=0.5, ge=0, description="the scout flies on this long after the last threat, "
                           "so a threat that comes and goes does not switch planners every period [s]")
 

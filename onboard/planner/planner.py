@@ -108,7 +108,7 @@ class Planner:
                                   deadlock={"enabled": False}, swing_up={"enabled": False}, scout={"enabled": False},
                                   solver={"method": "rti", "max_iterations": sc.iterations})
         return Scout(Planner(cfg, self.vehicle, progress=False), sc.starts, sc.guesses_per_period, self.config.dt_s,
-                     sc.guess_tilt_s)
+                     sc.guess_tilt_s, sc.refresh_slack)
 
     def _input_map(self) -> np.ndarray:
         """M (2, 2): horizontal velocity gained per unit [pitch, roll] command from hover (the one model's
@@ -455,6 +455,8 @@ class Planner:
         left = None if budget is None else budget - (time.perf_counter() - t0)
         plan = self._scout.search(x0, goal, obstacles, start, weights, disturbance_n, fallback, left)
         cut = f", {self._scout.tried} of {self._scout.offered} starts in the budget" if self._scout.cut else ""
+        if self._scout.refreshed:
+            cut = f", every guess (refresh_slack){cut}"
         if plan is None or not plan.status.fresh:  # the scout has forgotten its plan: the next search begins afresh
             return None
         try:

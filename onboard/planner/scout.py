@@ -18,6 +18,11 @@ is a threat (the refuge's test, :func:`onboard.planner.refuge.threats`) the plan
 its plan resampled onto the fine stages; it then warm-starts the fine planner, which takes over again when no
 one walks at the vehicle.
 
+With ``refresh_slack`` (off by default): a search from the previous plan whose best plan still needs more slack
+than that (it plans into someone's S_o, or through a wall) tries every other guess that period too, as a search
+begun afresh does; warm, the plan can stay in a basin that new motion of the people has made bad (session 30's soak
+contact was flown on a plan needing slack 0.6-0.97 for 1.2 s; replayed afresh from 2-3 s before, it was avoided).
+
 In real time a solve may be given a budget (the onboard loop's ``planner_budget_fraction`` of the period): the
 starts are then tried in order while the time left holds one more, and the guesses a search could not try are
 the next ones in turn, so a search begun afresh goes on over the following periods instead of overrunning its
@@ -78,15 +83,17 @@ class Scout:
     refuge, deadlock breaker, swing-up and scout off, the scout's horizon and stage length)."""
 
     def __init__(self, coarse: Planner, starts: int, guesses_per_period: int, period_s: float,
-                 guess_tilt_s: float | None = None) -> None:
+                 guess_tilt_s: float | None = None, refresh_slack: float | None = None) -> None:
         self.coarse = coarse
         self.period_s = period_s
         self.guesses_per_period = guesses_per_period
+        self.refresh_slack = refresh_slack     # a warm search whose best plan needs more slack tries every guess
         self._guesses = tilt_inputs(coarse, starts - 1, guess_tilt_s)
         self._plan: PlanResult | None = None   # the last period's chosen plan
         self._next = 0                         # the tilt guess to try next
         self.tried = self.offered = 0          # the last search's starts: tried, and offered before a budget
         self.cut = False                       # the last search stopped for the budget (starts left untried)
+        self.refreshed = False                 # the last (warm) search went on to every guess (refresh_slack)
 
     def reset(self) -> None:
         """Forget the previous plan: the next search starts afresh (every start)."""
@@ -102,7 +109,8 @@ class Scout:
                weights: dict[str, float] | None, disturbance_n: Sequence[float] | np.ndarray | None,
                fallback_u: np.ndarray | None = None, t_budget_s: float | None = None) -> PlanResult | None:
         """The best coarse plan from x0 (least objective, slack priced in, among the fresh ones): from the
-        previous one shifted by one period and ``guesses_per_period`` tilt guesses in turn; afresh, from
+        previous one shifted by one period and ``guesses_per_period`` tilt guesses in turn (and then the other
+        guesses if the best so far needs more slack than ``refresh_slack``: :attr:`refreshed`); afresh, from
         ``fallback_u`` (3, N_coarse), e.g. the fine plan resampled (else hover), and every tilt guess.
 
         ``t_budget_s`` (real time): the starts are tried in that order while the time left holds another start
@@ -121,8 +129,20 @@ class Scout:
             shifted = shift_inputs(np.asarray(self._plan.u_traj).T, c.problem.dt, self.period_s)
             seeds = [(shifted, False)] + [(None, True)] * min(self.guesses_per_period, len(self._guesses))
         best: PlanResult | None = None
-        longest, self.tried, self.cut = 0.0, 0, False
-        for U, is_guess in seeds:
+        longest, self.tried, self.cut, self.refreshed = 0.0, 0, False, False
+        warm = self._plan is not None
+        k = 0
+        while True:
+            if k == len(seeds):
+                if not (warm and self.refresh_slack is not None and len(seeds) <= len(self._guesses)
+                        and (best is None or not best.status.fresh or best.max_slack > self.refresh_slack)):
+                    break
+                # the warm plan and this period's guesses all plan into someone's S_o (or a wall): the guesses
+                # not tried this period too, as a search afresh would (once a period; a budget cuts it as below)
+                seeds += [(None, True)] * (len(self._guesses) - (len(seeds) - 1))
+                self.refreshed = True
+            U, is_guess = seeds[k]
+            k += 1
             left = None if t_budget_s is None else t_budget_s - (time.perf_counter() - t0)
             if left is not None and self.tried > 0 and left < longest:
                 self.cut = True

@@ -146,3 +146,24 @@ def test_a_start_whose_coarse_rollout_diverges_is_left_out_and_the_solve_does_no
     r = pl.solve(x, (0.0, 0.0, 1.2), [person("w", -1.5, 0.0, vx=1.0)])   # threatened: the scout searches
     assert np.isfinite(r.u_traj).all() and pl._scout.tried < pl._scout.offered
     assert not pl._scout.cut and "in the budget" not in r.message    # left out, not cut: there was no budget
+
+
+def test_a_warm_search_that_plans_into_a_person_tries_every_guess_with_refresh_slack(small_config, vehicle) -> None:
+    # a walker 0.6 m away coming at 1 m/s: every plan needs slack; with refresh_slack the warm search (the shifted
+    # plan and one guess a period) goes on to the other guesses that period, and its plan costs no more
+    x = model.hover_state((1.5, 0.9, 1.2))
+    walker = [person("w", 0.9, 0.9, vx=1.0)]
+    found = {}
+    for refresh in (None, 0.01):
+        pl = Planner(_scouting(small_config, starts=5, guesses_per_period=1, refresh_slack=refresh), vehicle,
+                     progress=False)
+        pl.solve(x, (1.5, 0.9, 1.2), walker)                            # afresh: every start
+        sc = pl._scout
+        assert (sc.tried, sc._next) == (5, 0)
+        r = pl.solve(x, (1.5, 0.9, 1.2), walker)                        # warm
+        assert r.message.startswith("scout") and sc._plan is not None and sc._plan.max_slack > 0.01
+        assert ("every guess (refresh_slack)" in r.message) == (refresh is not None) == sc.refreshed
+        found[refresh] = (sc.tried, sc.offered, sc._next, sc._plan.cost)
+    assert found[None][:3] == (2, 2, 1)
+    assert found[0.01][:3] == (5, 5, 0)                                 # every guess once, the turn back at 0
+    assert found[0.01][3] <= found[None][3]
