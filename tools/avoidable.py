@@ -67,13 +67,30 @@ class Run:
     planner_overrides: dict[str, Any]
     orbit: GoalOrbit | None = None   # a moving goal (the ground's ellipse program)
     orbit_t0_s: float = 0.0          # when it began moving: the first cycle after the mission start
+    # point goals that changed in flight (``mavp soak``; metrics' ``goals_flown``, written by tools.trim_run):
+    # (t_s, goal, where the flight for it began) from the onboard log, the last before the kept samples first
+    goals_flown: tuple[tuple[float, np.ndarray, np.ndarray], ...] = ()
+
+    def _flown(self, t: float) -> tuple[float, np.ndarray, np.ndarray] | None:
+        now = [g for g in self.goals_flown if g[0] <= t + 1e-9]
+        return now[-1] if now else None
 
     def goal_at(self, t: float) -> np.ndarray:
         """The goal the onboard process flew for at simulated time t: the orbit's point ``t - orbit_t0_s`` after
-        it began moving (``onboard.loop``'s ``_move_goal``; it waits at its start before), else ``goal``."""
+        it began moving (``onboard.loop``'s ``_move_goal``; it waits at its start before), else the one of
+        ``goals_flown`` in force, else ``goal``."""
         if self.orbit is None:
-            return self.goal
+            flown = self._flown(t)
+            return self.goal if flown is None else flown[1]
         return np.asarray(self.orbit.position(max(0.0, t - self.orbit_t0_s)), float)
+
+    def start_at(self, t: float) -> np.ndarray | None:
+        """Eq 28's p_start the flown planner used at time t: where the flight for the goal in force began
+        (``goals_flown``), else ``start``; None for a moving goal (the planner keeps its own)."""
+        if self.orbit is not None:
+            return None
+        flown = self._flown(t)
+        return self.start if flown is None else flown[2]
 
 
 def load_run(run_dir: Path) -> Run:
@@ -107,7 +124,9 @@ def load_run(run_dir: Path) -> Run:
         goal=np.asarray(metrics["goal_enu_m"], float), start=np.asarray(keep[i0]["pos_enu_m"], float),
         mission_start_s=float(t0), workspace=(np.asarray(ws["min_m"], float), np.asarray(ws["max_m"], float)),
         vehicle=vehicle, planner_overrides=onboard.get("planner_overrides") or {}, orbit=orbit,
-        orbit_t0_s=float(t0) + load_planner_config().replace(**(onboard.get("planner_overrides") or {})).dt_s)
+        orbit_t0_s=float(t0) + load_planner_config().replace(**(onboard.get("planner_overrides") or {})).dt_s,
+        goals_flown=tuple((float(t), np.asarray(g, float), np.asarray(s, float))
+                          for t, g, s in metrics.get("goals_flown") or ()))
 
 
 def first_event(run: Run, metrics: dict[str, Any]) -> tuple[float, str] | None:

@@ -17,7 +17,9 @@ planner's estimates, noise-free), predicted as it predicts them.
 ``--at-s T`` replays around mission time T instead (a close approach of a run without contact, e.g. among two
 people), and every replay also gives the least distance to a mover's S_o (beta_o 0.2, the thesis' closest
 approach, as ``mavp.eval.derive`` scores a run) beside the flown one's. A moving goal (the ground station's ellipse,
-``config/ground.yaml``) moves as the onboard process moved it. The movers walk as recorded: walkers who react to
+``config/ground.yaml``) moves as the onboard process moved it, and a trimmed soak run's point goals change when
+they changed in flight, each flown from where its flight began (eq 28's p_start; ``tools.trim_run``'s
+``goals_flown``). The movers walk as recorded: walkers who react to
 the vehicle (``keep_away_m``) reacted to the flown vehicle, not to the replayed one, so the longer a replay departs
 from the flight, the less it says.
 
@@ -179,7 +181,7 @@ def replay(run: Run, run_dir: Path, planner: Planner, solver: str, starts: int, 
     t_end = min(t_to, float(run.t[-1]))
     while t + dt <= t_end + 1e-9:
         obs = _movers_at(run, t)
-        goal, start = run.goal_at(t), (None if run.orbit is not None else run.start)
+        goal, start = run.goal_at(t), run.start_at(t)
         t0 = time.perf_counter()
         if solver == "rti":
             plan = planner.solve(x, goal, obs, start_enu_m=start)

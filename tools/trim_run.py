@@ -4,10 +4,12 @@
 
 Keeps ``config/bridge.yaml`` and ``config/onboard.yaml``, the truth samples from ``--before-s`` before the first
 contact with a mover (else the first workspace exit) to ``--after-s`` after it, plus the sample at the mission start
-(eq 28's p_start), rounded to 10 um, and of ``metrics.json`` the fields the replay reads. A 2 s replay needs 2.1 s
-of samples before its start (the input model's states are rebuilt from the commands of the 2 s before), so
-``--before-s`` is at least the replay's ``--lookback-s`` plus 2.1 s. The logs, plots and reports are left behind:
-the result is a regression case of a few hundred kB (``tests/eval/data/misses``).
+(eq 28's p_start), rounded to 10 um, and of ``metrics.json`` the fields the replay reads. From an onboard log
+(``onboard.mcap``), the point goals flown from the last before the kept samples to their end, each with where
+the flight for it began (the planner's eq 28 p_start), as ``goals_flown``: a ``mavp soak`` changes its goal.
+A 2 s replay needs 2.1 s of samples before its start (the input model's states are rebuilt from the commands of
+the 2 s before), so ``--before-s`` is at least the replay's ``--lookback-s`` plus 2.1 s. The logs, plots and reports
+are left behind: the result is a regression case of a few hundred kB (``tests/eval/data/misses``).
 """
 
 from __future__ import annotations
@@ -50,8 +52,35 @@ def trim(run_dir: Path, out_dir: Path, before_s: float, after_s: float) -> str:
     for name in ("bridge.yaml", "onboard.yaml"):
         shutil.copy(run_dir / "config" / name, out_dir / "config" / name)
     (out_dir / "truth.json").write_text(json.dumps({"trajectory": _rounded(keep)}, separators=(",", ":")))
-    (out_dir / "metrics.json").write_text(json.dumps({k: metrics.get(k) for k in METRICS_KEPT}, indent=1) + "\n")
+    kept = {k: metrics.get(k) for k in METRICS_KEPT}
+    flown = goals_flown(run_dir / "onboard.mcap", t_e - before_s, t_e + after_s)
+    if flown:
+        kept["goals_flown"] = flown
+    (out_dir / "metrics.json").write_text(json.dumps(kept, indent=1) + "\n")
     return f"{what} at {t_e - t0:.2f} s; {len(keep)} samples kept"
+
+
+def goals_flown(log_path: Path, t_from: float, t_to: float) -> list[list[Any]]:
+    """[t_s, goal, start] of each point goal an onboard log's cycles flew from the one in force at ``t_from`` to
+    ``t_to``: when it was first flown, and the estimated position then (where the planner's eq 28 p_start is
+    taken); [] without a log."""
+    if not log_path.is_file():
+        return []
+    from mavp.flightlog import read_records
+
+    out: list[list[Any]] = []
+    for rec in read_records(log_path, topics={"/onboard/cycle"}):
+        d = rec.data or {}
+        t, g, est = d.get("t_s"), d.get("goal_enu_m"), (d.get("estimate") or {}).get("x")
+        if t is None or g is None or est is None:
+            continue
+        if t > t_to:
+            break
+        if not out or g != out[-1][1]:
+            if t <= t_from:
+                out.clear()  # only the one in force at t_from is kept of those before
+            out.append([t, g, list(est[6:9])])
+    return out
 
 
 def main() -> None:

@@ -88,3 +88,34 @@ def test_a_moving_goal_moves_as_the_onboard_process_moved_it(tmp_path: Path) -> 
     assert np.allclose(run.goal_at(2.05), [0.0, 0.4, 1.4], atol=1e-9)   # a quarter lap, anticlockwise: north
     (d / "config" / "ground.yaml").unlink()
     assert load_run(d).orbit is None and np.allclose(load_run(d).goal_at(2.0), [1.6, 0.0, 1.4])
+
+
+def test_a_trimmed_soak_run_keeps_the_goals_flown_and_where_each_flight_began(tmp_path: Path) -> None:
+    # a run whose goal changed in flight (mavp soak): trim_run reads the goals and eq 28's p_start of each from the
+    # onboard log (a real MCAP file), and the replay's goal and p_start follow them
+    from mavp.flightlog import FlightLog
+    from tools.avoidable import load_run
+    from tools.trim_run import trim
+
+    d = _run_dir(tmp_path, [0.0, 0.0, 1.0], [2.0, 0.0, 1.0], [0.0, 0.0, 0.0], t_contact=3.0)
+    log = FlightLog(d / "onboard.mcap", "onboard")
+    goals = {0.0: [1.0, 0.0, 1.0], 1.0: [-1.0, 0.5, 1.2], 2.5: [2.0, -0.5, 1.5]}
+    g = None
+    for k in range(80):                                   # 20 Hz over 4 s; the estimate drifts east 0.1 m/s
+        t = k * 0.05
+        g = goals.get(round(t, 2), g)
+        x = [0.0] * 16
+        x[6:9] = [0.1 * t, 0.0, 1.0]
+        log.record("/onboard/cycle", {"t_s": t, "goal_enu_m": g, "estimate": {"x": x}})
+    log.close()
+    out = tmp_path / "cut"
+    trim(d, out, before_s=1.5, after_s=0.5)              # keeps 1.5 .. 3.5 s: the goal of 1.0 s is in force at 1.5
+    m = json.loads((out / "metrics.json").read_text())
+    assert [[f[0], f[1]] for f in m["goals_flown"]] == [[1.0, goals[1.0]], [2.5, goals[2.5]]]
+    np.testing.assert_allclose([f[2] for f in m["goals_flown"]], [[0.1, 0.0, 1.0], [0.25, 0.0, 1.0]])
+    run = load_run(out)
+    assert np.allclose(run.goal_at(2.0), goals[1.0]) and np.allclose(run.start_at(2.0), [0.1, 0.0, 1.0])
+    assert np.allclose(run.goal_at(3.0), goals[2.5]) and np.allclose(run.start_at(3.0), [0.25, 0.0, 1.0])
+    plain = load_run(d)                                  # untrimmed, no goals_flown: the run's goal, the mission start
+    assert plain.goals_flown == () and np.allclose(plain.goal_at(3.0), [0.0, 0.0, 1.0])
+    assert np.allclose(plain.start_at(3.0), [0.0, 0.0, 1.0])
