@@ -24,7 +24,7 @@ from mavp.sim.soak import run_soak
 PEOPLE = Path(__file__).resolve().parents[2] / "configs" / "planner" / "people.yaml"
 
 
-@pytest.mark.timeout(900)  # lock-step; ~2 min of wall alone since people.yaml turned the scout off (session 31)
+@pytest.mark.timeout(900)  # lock-step; people.yaml has flown without the scout since session 31
 def test_two_minutes_among_four_people_with_changing_goals(tmp_path: Path) -> None:
     r = run_soak(tmp_path, duration_s=120.0, people=4, goal_period_s=20.0, seed=1, warmup_s=30.0, quiet=True,
                  planner_changes=yaml.safe_load(PEOPLE.read_text()), walkers_keep_away_m=1.0)
