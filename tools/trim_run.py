@@ -20,6 +20,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from onboard.model.layout import POS
 from tools.avoidable import first_event, load_run
 
 METRICS_KEPT = ("scenario", "seed", "collision_events", "collisions", "workspace_breaches", "mission_start_s",
@@ -79,7 +80,7 @@ def goals_flown(log_path: Path, t_from: float, t_to: float) -> list[list[Any]]:
         if not out or g != out[-1][1]:
             if t <= t_from:
                 out.clear()  # only the one in force at t_from is kept of those before
-            out.append([t, g, list(est[6:9])])
+            out.append([t, g, list(est[POS])])
     return out
 
 
