@@ -82,7 +82,8 @@ refuge:                     # ours: when a person walks at the vehicle, steer fo
   field_scale: 0.1          # w_pf x this while flying to a refuge: the person's field pushed a cornered vehicle
                             # into the walls and held it there (1: off) ...
   field_scale_wall_m: null  # ... wherever it flies one; 0.6: only within 0.6 m of a side wall (more room to two
-                            # people in the open, but 1 cm wall exits among movers and in the head-on swap)
+                            # people in the open, but 1 cm wall exits among movers and in the head-on swap;
+                            # people.yaml's since session 32, where the scout is off and the refuge flies every threat)
 deadlock:                   # ours: break a symmetric stall (an obstacle exactly on the line to the goal)
   enabled: true
   speed_m_s: 0.2            # stalled: horizontal speed below this ...
