@@ -8,7 +8,8 @@
 # The field scaled only within 0.6 m of a side wall (session 32; the default scales it wherever a refuge is flown):
 # seed 0's contact was flown on a refuge in the middle of the room with the field at a tenth; replayed with the
 # field at full weight there it keeps 0.56-0.61 m from S_o (tests/eval/test_people_refuge.py), and flown again for
-# 30 minutes, seeds 0 and 2 touch nobody (the least clearance 0.30 m) and never leave the room.
+# 30 minutes, seeds 0-3 touch nobody (the least clearance 0.26 m); one breach episode (seed 3, the payload 1.9 cm
+# past a wall for 0.24 s), the price of the field's full weight in the open.
 # Fly it: `mavp soak --planner configs/planner/people.yaml ...`, or put these keys in a scenario's planner:.
 obstacles: {person_buffer_m: 0.35}
 refuge: {enabled: true, field_scale_wall_m: 0.6}

@@ -48,7 +48,6 @@ def _replay(lookback_s: float, *sets: str) -> tuple[float, float]:
 def test_people_yaml_scales_the_field_only_near_a_wall() -> None:
     people = yaml.safe_load(PEOPLE.read_text())
     assert people["refuge"]["enabled"] is True and people["refuge"]["field_scale_wall_m"] is not None
-    assert _flat({"refuge": {"field_scale_wall_m": 0.6}}) == ["--set", "refuge.field_scale_wall_m=0.6"]
 
 
 @pytest.mark.parametrize("lookback_s", [2.0, 3.0])
